@@ -1,0 +1,76 @@
+//! The one trait a model implements to become an FMU. The layer owns the C API, the state
+//! machine, argument checks and the variable store; the model owns its physics.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+use crate::variables::ModelInfo;
+
+/// Values of every variable, indexed by value reference (one slot per variable in each vector;
+/// only the slot of the variable's own kind is meaningful). Parameters and inputs are written by
+/// the importer through fmi2Set*, outputs by the model.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Store {
+    pub real: Vec<f64>,
+    pub integer: Vec<i32>,
+    pub boolean: Vec<bool>,
+    pub string: Vec<String>,
+    /// `assigned[vr]` is true once the importer has set that variable (so a model can tell an
+    /// explicit parameter from a start value, e.g. to let it override a vehicle file).
+    pub assigned: Vec<bool>,
+}
+
+/// Severity of a message the model sends to the importer's logger.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogLevel {
+    Info,
+    Warning,
+}
+
+/// The importer's logger, as the model sees it.
+pub trait Log {
+    fn log(&self, level: LogLevel, message: &str);
+}
+
+/// Why a step did not complete. The layer maps each to the FMI status of the same name and
+/// logs the message; Error and Fatal end the instance as the standard says.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Failure {
+    /// The step was not taken (for example the input is outside what the model can handle);
+    /// the importer may retry with a smaller step.
+    Discard(String),
+    Error(String),
+    Fatal(String),
+}
+
+/// A co-simulation model. `Clone` and serde are what FMU-state get/set and serialization use:
+/// the model's state must be plain data (no pointers, no handles), so a clone is a snapshot.
+pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// The static description: identifier, units, variables, default experiment.
+    fn info() -> &'static ModelInfo;
+
+    /// A fresh model at fmi2Instantiate. `resource_dir` is the unpacked `resources/` folder when
+    /// the importer gave a `file:` resource location.
+    fn instantiate(resource_dir: Option<&Path>) -> Result<Self, String>;
+
+    /// Read parameters and inputs from `store`, check them, set the initial state, and write
+    /// every output for `start_time`. Called when outputs are read during initialization mode and
+    /// at fmi2ExitInitializationMode, so it must be idempotent. An `Err` names what is wrong.
+    fn initialize(
+        &mut self,
+        store: &mut Store,
+        start_time: f64,
+        log: &dyn Log,
+    ) -> Result<(), String>;
+
+    /// Advance from `time` to `time + step` with the inputs in `store` held over the step, and
+    /// write the outputs at `time + step`.
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        log: &dyn Log,
+    ) -> Result<(), Failure>;
+}

@@ -1,0 +1,150 @@
+//! The variable table: each FMU describes its variables once, here, and everything else
+//! (modelDescription.xml, the GUID, type and range checks in get/set) is derived from it.
+
+/// Value reference, as in the FMI standard. Our tables use dense references, 0 = `time`.
+pub type ValueReference = u32;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    String,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// Start value; its variant must match the variable's [`Kind`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(&'static str),
+}
+
+/// One scalar variable of an FMU.
+#[derive(Clone, Copy, Debug)]
+pub struct Variable {
+    pub name: &'static str,
+    pub value_reference: ValueReference,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// `None` leaves the attribute out (the standard's default for the combination).
+    pub initial: Option<Initial>,
+    pub start: Option<Start>,
+    /// Name of a [`Unit`] listed in [`ModelInfo::units`] (Real variables only).
+    pub unit: Option<&'static str>,
+    /// Name of one of that unit's display units.
+    pub display_unit: Option<&'static str>,
+    /// Inclusive bounds, checked on every set (Real and Integer).
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+}
+
+impl Variable {
+    /// A variable with the given identity and every optional attribute empty; fill in the rest
+    /// with struct update syntax: `Variable { unit: Some("m/s"), ..Variable::new(...) }`.
+    pub const fn new(
+        name: &'static str,
+        value_reference: ValueReference,
+        kind: Kind,
+        causality: Causality,
+        variability: Variability,
+        description: &'static str,
+    ) -> Self {
+        Variable {
+            name,
+            value_reference,
+            kind,
+            causality,
+            variability,
+            initial: None,
+            start: None,
+            unit: None,
+            display_unit: None,
+            min: None,
+            max: None,
+            description,
+        }
+    }
+}
+
+/// SI base-unit exponents of a unit (FMI `BaseUnit`), plus factor and offset to SI.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BaseUnit {
+    pub kg: i32,
+    pub m: i32,
+    pub s: i32,
+    pub a: i32,
+    pub k: i32,
+    pub mol: i32,
+    pub cd: i32,
+    pub rad: i32,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// A display unit: `display = factor * value + offset` (FMI 2.0 `DisplayUnit`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DisplayUnit {
+    pub name: &'static str,
+    pub factor: f64,
+    pub offset: f64,
+}
+
+/// One entry of `UnitDefinitions`.
+#[derive(Clone, Copy, Debug)]
+pub struct Unit {
+    pub name: &'static str,
+    pub base: BaseUnit,
+    pub display_units: &'static [DisplayUnit],
+}
+
+/// `DefaultExperiment` of the model description.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// Everything static about a model: what modelDescription.xml says.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelInfo {
+    pub model_identifier: &'static str,
+    pub model_name: &'static str,
+    pub description: &'static str,
+    pub version: &'static str,
+    pub generation_tool: &'static str,
+    pub units: &'static [Unit],
+    pub default_experiment: DefaultExperiment,
+    /// Sorted by value reference; `variables[i].value_reference == i` (checked by the layer).
+    pub variables: &'static [Variable],
+}

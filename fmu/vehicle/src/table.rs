@@ -1,0 +1,219 @@
+//! Lookup tables: linear interpolation in one dimension, bilinear in two. Outside the
+//! breakpoints the end values are held (clamped), which is what maps measured on a test bed
+//! support; callers that need a physical extension beyond the grid do it explicitly.
+
+use serde::{Deserialize, Serialize};
+
+/// Why a table could not be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TableError {
+    TooFewPoints,
+    LengthMismatch { breakpoints: usize, values: usize },
+    NotIncreasing { index: usize },
+    NotFinite { index: usize },
+}
+
+impl std::fmt::Display for TableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TableError::TooFewPoints => write!(f, "needs at least two breakpoints"),
+            TableError::LengthMismatch {
+                breakpoints,
+                values,
+            } => {
+                write!(f, "{breakpoints} breakpoints but {values} values")
+            }
+            TableError::NotIncreasing { index } => {
+                write!(f, "breakpoints must increase strictly (at index {index})")
+            }
+            TableError::NotFinite { index } => write!(f, "value at index {index} is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for TableError {}
+
+fn check_axis(x: &[f64]) -> Result<(), TableError> {
+    if x.len() < 2 {
+        return Err(TableError::TooFewPoints);
+    }
+    if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+        return Err(TableError::NotFinite { index });
+    }
+    if let Some(index) = x.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(TableError::NotIncreasing { index: index + 1 });
+    }
+    Ok(())
+}
+
+fn check_values(x: &[f64], y: &[f64]) -> Result<(), TableError> {
+    if x.len() != y.len() {
+        return Err(TableError::LengthMismatch {
+            breakpoints: x.len(),
+            values: y.len(),
+        });
+    }
+    if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+        return Err(TableError::NotFinite { index });
+    }
+    Ok(())
+}
+
+/// Index `i` of the interval `x[i]..x[i+1]` holding `v` and the fraction within it, clamped to
+/// the ends.
+#[inline]
+fn locate(x: &[f64], v: f64) -> (usize, f64) {
+    let last = x.len() - 1;
+    if v <= x[0] {
+        return (0, 0.0);
+    }
+    if v >= x[last] {
+        return (last - 1, 1.0);
+    }
+    // partition_point: first index with x > v; v lies in [x[i-1], x[i]).
+    let i = x.partition_point(|&b| b <= v) - 1;
+    (i, (v - x[i]) / (x[i + 1] - x[i]))
+}
+
+/// y(x) by linear interpolation, end values held outside the breakpoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Table1 {
+    x: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl Table1 {
+    pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, TableError> {
+        check_axis(&x)?;
+        check_values(&x, &y)?;
+        Ok(Table1 { x, y })
+    }
+
+    #[inline]
+    pub fn eval(&self, v: f64) -> f64 {
+        let (i, f) = locate(&self.x, v);
+        self.y[i] + f * (self.y[i + 1] - self.y[i])
+    }
+
+    pub fn breakpoints(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn values(&self) -> &[f64] {
+        &self.y
+    }
+}
+
+/// z(x, y) by bilinear interpolation on a rectangular grid, `z[i][j]` at `x[i]`, `y[j]`;
+/// clamped to the grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Table2 {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    /// Row-major, `z[i * y.len() + j]`.
+    z: Vec<f64>,
+}
+
+impl Table2 {
+    pub fn new(x: Vec<f64>, y: Vec<f64>, z: &[Vec<f64>]) -> Result<Self, TableError> {
+        check_axis(&x)?;
+        check_axis(&y)?;
+        if z.len() != x.len() {
+            return Err(TableError::LengthMismatch {
+                breakpoints: x.len(),
+                values: z.len(),
+            });
+        }
+        for row in z {
+            check_values(&y, row)?;
+        }
+        Ok(Table2 {
+            x,
+            y,
+            z: z.concat(),
+        })
+    }
+
+    #[inline]
+    pub fn eval(&self, u: f64, v: f64) -> f64 {
+        let (i, fx) = locate(&self.x, u);
+        let (j, fy) = locate(&self.y, v);
+        let n = self.y.len();
+        let z00 = self.z[i * n + j];
+        let z01 = self.z[i * n + j + 1];
+        let z10 = self.z[(i + 1) * n + j];
+        let z11 = self.z[(i + 1) * n + j + 1];
+        let lo = z00 + fy * (z01 - z00);
+        let hi = z10 + fy * (z11 - z10);
+        lo + fx * (hi - lo)
+    }
+
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+
+    /// The grid value at `x[i]`, `y[j]`.
+    pub fn at(&self, i: usize, j: usize) -> f64 {
+        self.z[i * self.y.len() + j]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table1_hits_breakpoints_interpolates_and_clamps() {
+        let t = Table1::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 0.0]).unwrap();
+        assert_eq!(t.eval(0.0), 10.0);
+        assert_eq!(t.eval(1.0), 20.0);
+        assert_eq!(t.eval(3.0), 0.0);
+        assert_eq!(t.eval(0.5), 15.0);
+        assert_eq!(t.eval(2.0), 10.0);
+        assert_eq!(t.eval(-5.0), 10.0);
+        assert_eq!(t.eval(9.0), 0.0);
+    }
+
+    #[test]
+    fn table2_is_bilinear() {
+        // z = x + 10 y is reproduced exactly by bilinear interpolation.
+        let x = vec![0.0, 1.0, 2.0];
+        let y = vec![0.0, 2.0];
+        let z: Vec<Vec<f64>> = x
+            .iter()
+            .map(|&a| y.iter().map(|&b| a + 10.0 * b).collect())
+            .collect();
+        let t = Table2::new(x, y, &z).unwrap();
+        assert_eq!(t.eval(1.5, 1.0), 11.5);
+        assert_eq!(t.eval(2.0, 2.0), 22.0);
+        assert_eq!(t.eval(5.0, -1.0), 2.0);
+        assert_eq!(t.at(1, 1), 21.0);
+    }
+
+    #[test]
+    fn bad_tables_are_refused() {
+        assert_eq!(
+            Table1::new(vec![0.0], vec![1.0]),
+            Err(TableError::TooFewPoints)
+        );
+        assert_eq!(
+            Table1::new(vec![0.0, 0.0], vec![1.0, 2.0]),
+            Err(TableError::NotIncreasing { index: 1 })
+        );
+        assert_eq!(
+            Table1::new(vec![0.0, 1.0], vec![1.0]),
+            Err(TableError::LengthMismatch {
+                breakpoints: 2,
+                values: 1
+            })
+        );
+        assert_eq!(
+            Table1::new(vec![0.0, 1.0], vec![1.0, f64::NAN]),
+            Err(TableError::NotFinite { index: 1 })
+        );
+    }
+}
