@@ -1,0 +1,9 @@
+//! vehsim: a co-simulation master for FMI 2.0 co-simulation FMUs, and the tools around the car
+//! it runs (drive cycles, fuel-economy analysis, plots).
+
+pub mod analysis;
+pub mod cli;
+pub mod cosim;
+pub mod cycle;
+pub mod fmi;
+pub mod recording;
