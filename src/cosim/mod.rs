@@ -1,1 +1,3 @@
-//! (being written)
+//! Fixed-step co-simulation (being written).
+
+pub mod names;
