@@ -1,8 +1,20 @@
 //! The vehicle data file: one car's maps and scalars. The built-in reference vehicle is
 //! `data/reference_vehicle.toml`; a user's file (TOML or JSON, same schema) replaces it whole.
 //! Units are in the field names where they are not SI.
+//!
+//! Reading a file checks its syntax and types (an error names the file, the field path and the
+//! line), then [`VehicleData::validate`] checks the physics (positive masses, matching table
+//! lengths, efficiencies in (0, 1], ...), naming the offending field.
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use serde::{Deserialize, Serialize};
+
+use crate::table::{Table1, TableError};
+
+/// The reference vehicle as shipped, with its sources in comments.
+const REFERENCE_TOML: &str = include_str!("../data/reference_vehicle.toml");
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,13 +71,16 @@ pub struct EngineData {
     /// Fuel rate at idle, zero torque. The map starts above zero torque; this anchors the
     /// extension of the map down to zero torque at idle speed.
     pub idle_fuel_rate_g_per_s: f64,
-    /// Fuel is cut when the engine is driven (torque command below zero) above this speed.
+    /// Fuel is cut when the throttle is closed (torque command at or below zero) above this
+    /// speed, if the fuel cut-off is switched on.
     pub fuel_cutoff_above_rpm: f64,
     pub fuel_lower_heating_value_j_per_g: f64,
+    /// Density that turns fuel mass into volume for fuel-economy figures (km/L, L/100 km, mpg).
     pub fuel_density_kg_per_l: f64,
 }
 
-/// Torque converter characteristics against speed ratio (turbine / pump speed).
+/// Torque converter characteristics against speed ratio (turbine / pump speed), from 0 (stall)
+/// to 1 (coupling, where the capacity factor must be 0: no lock-up clutch).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TorqueConverterData {
@@ -100,4 +115,660 @@ pub struct ShiftScheduleData {
     pub up_mph: Vec<Vec<f64>>,
     pub down_pedal_pct: Vec<f64>,
     pub down_mph: Vec<Vec<f64>>,
+}
+
+/// Why vehicle data could not be read or is not physical. Every variant names where: the file
+/// (when there is one) and the field path (`engine.max_torque_nm`).
+#[derive(Debug)]
+pub enum DataError {
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    UnknownFormat {
+        path: PathBuf,
+    },
+    /// Syntax or type error: `field` is the path of the value being read.
+    Parse {
+        path: Option<PathBuf>,
+        field: String,
+        message: String,
+    },
+    /// Read fine, but not physical or not consistent.
+    Invalid {
+        path: Option<PathBuf>,
+        field: String,
+        problem: String,
+    },
+}
+
+impl DataError {
+    fn invalid(field: impl Into<String>, problem: impl Into<String>) -> Self {
+        DataError::Invalid {
+            path: None,
+            field: field.into(),
+            problem: problem.into(),
+        }
+    }
+
+    /// The field path the error is about, if it is about one field.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            DataError::Parse { field, .. } | DataError::Invalid { field, .. } => Some(field),
+            DataError::Read { .. } | DataError::UnknownFormat { .. } => None,
+        }
+    }
+
+    fn in_file(self, file: &Path) -> Self {
+        match self {
+            DataError::Parse { field, message, .. } => DataError::Parse {
+                path: Some(file.to_path_buf()),
+                field,
+                message,
+            },
+            DataError::Invalid { field, problem, .. } => DataError::Invalid {
+                path: Some(file.to_path_buf()),
+                field,
+                problem,
+            },
+            other => other,
+        }
+    }
+}
+
+impl std::fmt::Display for DataError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let file_prefix = |path: &Option<PathBuf>| match path {
+            Some(p) => format!("vehicle file {}: ", p.display()),
+            None => "vehicle data: ".to_string(),
+        };
+        match self {
+            DataError::Read { path, source } => {
+                write!(f, "cannot read vehicle file {}: {source}", path.display())
+            }
+            DataError::UnknownFormat { path } => write!(
+                f,
+                "vehicle file {}: unknown format, expected a .toml or .json file",
+                path.display()
+            ),
+            DataError::Parse {
+                path,
+                field,
+                message,
+            } => write!(f, "{}field `{field}`: {message}", file_prefix(path)),
+            DataError::Invalid {
+                path,
+                field,
+                problem,
+            } => write!(f, "{}{field} {problem}", file_prefix(path)),
+        }
+    }
+}
+
+impl std::error::Error for DataError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            DataError::Read { source, .. } => Some(source),
+            _ => None,
+        }
+    }
+}
+
+fn field_path(path: &serde_path_to_error::Path) -> String {
+    let text = path.to_string();
+    if text == "." {
+        "(top level)".to_string()
+    } else {
+        text
+    }
+}
+
+fn line_of(text: &str, byte_offset: usize) -> usize {
+    text.as_bytes()[..byte_offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+impl VehicleData {
+    /// The built-in reference vehicle (`data/reference_vehicle.toml`), parsed once.
+    pub fn reference() -> VehicleData {
+        static REFERENCE: OnceLock<VehicleData> = OnceLock::new();
+        REFERENCE
+            .get_or_init(|| {
+                // The embedded file is checked by a unit test; it cannot fail at run time.
+                VehicleData::from_toml_str(REFERENCE_TOML)
+                    .expect("the built-in reference vehicle parses and validates")
+            })
+            .clone()
+    }
+
+    /// Reads and validates a vehicle file: TOML for `.toml`, JSON for `.json`.
+    pub fn from_path(path: &Path) -> Result<VehicleData, DataError> {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let parse: fn(&str) -> Result<VehicleData, DataError> = match extension.as_deref() {
+            Some("toml") => VehicleData::from_toml_str,
+            Some("json") => VehicleData::from_json_str,
+            _ => {
+                return Err(DataError::UnknownFormat {
+                    path: path.to_path_buf(),
+                });
+            }
+        };
+        let text = std::fs::read_to_string(path).map_err(|source| DataError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        parse(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// Parses and validates vehicle data in TOML.
+    pub fn from_toml_str(text: &str) -> Result<VehicleData, DataError> {
+        let deserializer = toml::Deserializer::new(text);
+        let data: VehicleData = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let field = field_path(e.path());
+            let inner = e.into_inner();
+            let message = match inner.span() {
+                Some(span) => format!("{} (line {})", inner.message(), line_of(text, span.start)),
+                None => inner.message().to_string(),
+            };
+            DataError::Parse {
+                path: None,
+                field,
+                message,
+            }
+        })?;
+        data.validate()?;
+        Ok(data)
+    }
+
+    /// Parses and validates vehicle data in JSON.
+    pub fn from_json_str(text: &str) -> Result<VehicleData, DataError> {
+        let mut deserializer = serde_json::Deserializer::from_str(text);
+        let data: VehicleData =
+            serde_path_to_error::deserialize(&mut deserializer).map_err(|e| DataError::Parse {
+                path: None,
+                field: field_path(e.path()),
+                message: e.into_inner().to_string(),
+            })?;
+        data.validate()?;
+        Ok(data)
+    }
+
+    /// Checks that the data describe a physical car and that tables are consistent. The error
+    /// names the first offending field.
+    pub fn validate(&self) -> Result<(), DataError> {
+        self.body.validate()?;
+        self.wheel.validate()?;
+        self.engine.validate()?;
+        self.torque_converter.validate()?;
+        self.transmission.validate()?;
+        self.differential.validate()?;
+        self.shift_schedule
+            .validate(self.transmission.gear_ratios.len())
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<(), DataError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(DataError::invalid(
+            field,
+            format!("must be > 0, got {value}"),
+        ))
+    }
+}
+
+fn non_negative(field: &str, value: f64) -> Result<(), DataError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(DataError::invalid(
+            field,
+            format!("must be >= 0, got {value}"),
+        ))
+    }
+}
+
+fn efficiency(field: &str, value: f64) -> Result<(), DataError> {
+    if value.is_finite() && value > 0.0 && value <= 1.0 {
+        Ok(())
+    } else {
+        Err(DataError::invalid(
+            field,
+            format!("must be in (0, 1], got {value}"),
+        ))
+    }
+}
+
+/// A table axis: at least two finite, strictly increasing breakpoints.
+fn axis(field: &str, values: &[f64]) -> Result<(), DataError> {
+    let dummy = vec![0.0; values.len()];
+    Table1::new(values.to_vec(), dummy)
+        .map(|_| ())
+        .map_err(|e| {
+            let problem = match e {
+                TableError::TooFewPoints => "needs at least two breakpoints".to_string(),
+                TableError::NotIncreasing { index } => {
+                    format!("must increase strictly (at index {index})")
+                }
+                TableError::NotFinite { index } => format!("value at index {index} is not finite"),
+                TableError::LengthMismatch { .. } => e.to_string(),
+            };
+            DataError::invalid(field, problem)
+        })
+}
+
+/// `values` has one finite entry per breakpoint of `axis_field`.
+fn same_length(
+    field: &str,
+    values: &[f64],
+    axis_field: &str,
+    axis_len: usize,
+) -> Result<(), DataError> {
+    if values.len() != axis_len {
+        return Err(DataError::invalid(
+            field,
+            format!(
+                "has {} values, but {axis_field} has {axis_len}",
+                values.len()
+            ),
+        ));
+    }
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(DataError::invalid(format!("{field}[{i}]"), "is not finite")),
+        None => Ok(()),
+    }
+}
+
+fn all(
+    field: &str,
+    values: &[f64],
+    check: fn(&str, f64) -> Result<(), DataError>,
+) -> Result<(), DataError> {
+    values
+        .iter()
+        .enumerate()
+        .try_for_each(|(i, &v)| check(&format!("{field}[{i}]"), v))
+}
+
+impl BodyData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        positive("body.mass_kg", self.mass_kg)?;
+        non_negative("body.drag_coefficient", self.drag_coefficient)?;
+        non_negative("body.frontal_area_m2", self.frontal_area_m2)?;
+        non_negative(
+            "body.rolling_resistance_coefficient",
+            self.rolling_resistance_coefficient,
+        )?;
+        non_negative("body.air_density_kg_per_m3", self.air_density_kg_per_m3)?;
+        positive("body.gravity_m_per_s2", self.gravity_m_per_s2)
+    }
+}
+
+impl WheelData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        positive("wheel.radius_m", self.radius_m)?;
+        positive("wheel.tire_road_friction", self.tire_road_friction)?;
+        non_negative("wheel.max_brake_torque_nm", self.max_brake_torque_nm)
+    }
+}
+
+impl EngineData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        let speeds = self.map_speed_rpm.len();
+        axis("engine.map_speed_rpm", &self.map_speed_rpm)?;
+        axis("engine.map_torque_nm", &self.map_torque_nm)?;
+        positive("engine.map_speed_rpm[0]", self.map_speed_rpm[0])?;
+        positive("engine.map_torque_nm[0]", self.map_torque_nm[0])?;
+        self.validate_fuel_map()?;
+        same_length(
+            "engine.max_torque_nm",
+            &self.max_torque_nm,
+            "engine.map_speed_rpm",
+            speeds,
+        )?;
+        all("engine.max_torque_nm", &self.max_torque_nm, positive)?;
+        same_length(
+            "engine.closed_throttle_torque_nm",
+            &self.closed_throttle_torque_nm,
+            "engine.map_speed_rpm",
+            speeds,
+        )?;
+        for (i, &t) in self.closed_throttle_torque_nm.iter().enumerate() {
+            if t > 0.0 {
+                return Err(DataError::invalid(
+                    format!("engine.closed_throttle_torque_nm[{i}]"),
+                    format!("must be <= 0 (the engine is driven), got {t}"),
+                ));
+            }
+        }
+        positive("engine.inertia_kg_m2", self.inertia_kg_m2)?;
+        positive("engine.idle_speed_rpm", self.idle_speed_rpm)?;
+        if self.max_speed_rpm.is_nan() || self.max_speed_rpm <= self.idle_speed_rpm {
+            return Err(DataError::invalid(
+                "engine.max_speed_rpm",
+                format!(
+                    "must be above engine.idle_speed_rpm ({}), got {}",
+                    self.idle_speed_rpm, self.max_speed_rpm
+                ),
+            ));
+        }
+        non_negative("engine.idle_fuel_rate_g_per_s", self.idle_fuel_rate_g_per_s)?;
+        non_negative("engine.fuel_cutoff_above_rpm", self.fuel_cutoff_above_rpm)?;
+        positive(
+            "engine.fuel_lower_heating_value_j_per_g",
+            self.fuel_lower_heating_value_j_per_g,
+        )?;
+        positive("engine.fuel_density_kg_per_l", self.fuel_density_kg_per_l)
+    }
+
+    fn validate_fuel_map(&self) -> Result<(), DataError> {
+        let rows = self.fuel_rate_g_per_s.len();
+        if rows != self.map_speed_rpm.len() {
+            return Err(DataError::invalid(
+                "engine.fuel_rate_g_per_s",
+                format!(
+                    "has {rows} rows, but engine.map_speed_rpm has {}",
+                    self.map_speed_rpm.len()
+                ),
+            ));
+        }
+        for (i, row) in self.fuel_rate_g_per_s.iter().enumerate() {
+            let field = format!("engine.fuel_rate_g_per_s[{i}]");
+            same_length(
+                &field,
+                row,
+                "engine.map_torque_nm",
+                self.map_torque_nm.len(),
+            )?;
+            all(&field, row, non_negative)?;
+        }
+        Ok(())
+    }
+}
+
+impl TorqueConverterData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        let sr = &self.speed_ratio;
+        axis("torque_converter.speed_ratio", sr)?;
+        let (first, last) = (sr[0], sr[sr.len() - 1]);
+        if first != 0.0 || last != 1.0 {
+            return Err(DataError::invalid(
+                "torque_converter.speed_ratio",
+                format!("must run from 0 to 1, got {first} to {last}"),
+            ));
+        }
+        same_length(
+            "torque_converter.torque_ratio",
+            &self.torque_ratio,
+            "torque_converter.speed_ratio",
+            sr.len(),
+        )?;
+        all(
+            "torque_converter.torque_ratio",
+            &self.torque_ratio,
+            positive,
+        )?;
+        let k = &self.capacity_factor_nm_per_rpm2;
+        same_length(
+            "torque_converter.capacity_factor_nm_per_rpm2",
+            k,
+            "torque_converter.speed_ratio",
+            sr.len(),
+        )?;
+        all(
+            "torque_converter.capacity_factor_nm_per_rpm2",
+            k,
+            non_negative,
+        )?;
+        // At speed ratio 1 an open converter transmits nothing; a torque there would jump sign
+        // when the turbine overtakes the pump.
+        let k_coupling = k[k.len() - 1];
+        if k_coupling != 0.0 {
+            return Err(DataError::invalid(
+                format!(
+                    "torque_converter.capacity_factor_nm_per_rpm2[{}]",
+                    k.len() - 1
+                ),
+                format!("must be 0 at speed ratio 1 (no torque at coupling), got {k_coupling}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl TransmissionData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        if self.gear_ratios.is_empty() {
+            return Err(DataError::invalid(
+                "transmission.gear_ratios",
+                "needs at least one gear",
+            ));
+        }
+        all("transmission.gear_ratios", &self.gear_ratios, positive)?;
+        efficiency("transmission.efficiency", self.efficiency)
+    }
+}
+
+impl DifferentialData {
+    pub fn validate(&self) -> Result<(), DataError> {
+        positive("differential.ratio", self.ratio)?;
+        efficiency("differential.efficiency", self.efficiency)
+    }
+}
+
+impl ShiftScheduleData {
+    pub fn validate(&self, gears: usize) -> Result<(), DataError> {
+        axis("shift_schedule.up_pedal_pct", &self.up_pedal_pct)?;
+        axis("shift_schedule.down_pedal_pct", &self.down_pedal_pct)?;
+        let curves = gears.saturating_sub(1);
+        Self::validate_curves(
+            "shift_schedule.up_mph",
+            &self.up_mph,
+            curves,
+            "shift_schedule.up_pedal_pct",
+            self.up_pedal_pct.len(),
+        )?;
+        Self::validate_curves(
+            "shift_schedule.down_mph",
+            &self.down_mph,
+            curves,
+            "shift_schedule.down_pedal_pct",
+            self.down_pedal_pct.len(),
+        )
+    }
+
+    fn validate_curves(
+        field: &str,
+        curves: &[Vec<f64>],
+        expected: usize,
+        axis_field: &str,
+        axis_len: usize,
+    ) -> Result<(), DataError> {
+        if curves.len() != expected {
+            return Err(DataError::invalid(
+                field,
+                format!(
+                    "has {} curves, but transmission.gear_ratios has {} gears (needs {expected})",
+                    curves.len(),
+                    expected + 1
+                ),
+            ));
+        }
+        for (i, curve) in curves.iter().enumerate() {
+            let curve_field = format!("{field}[{i}]");
+            same_length(&curve_field, curve, axis_field, axis_len)?;
+            all(&curve_field, curve, non_negative)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn invalid_message(data: &VehicleData) -> String {
+        match data.validate() {
+            Err(e @ DataError::Invalid { .. }) => e.to_string(),
+            other => panic!("expected an Invalid error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn reference_parses_validates_and_carries_the_source_figures() {
+        let car = VehicleData::reference();
+        assert_eq!(car.validate().map_err(|e| e.to_string()), Ok(()));
+        assert_eq!(car.body.mass_kg, 1500.0);
+        assert_eq!(car.engine.map_speed_rpm.len(), 12);
+        assert_eq!(car.engine.map_torque_nm.len(), 11);
+        assert_eq!(car.engine.fuel_rate_g_per_s[11][10], 8.62556);
+        assert_eq!(car.engine.max_torque_nm[4], 165.36);
+        assert_eq!(car.transmission.gear_ratios, vec![3.06, 1.62, 1.0, 0.7]);
+        assert_eq!(car.torque_converter.torque_ratio[0], 2.232);
+        assert_eq!(car.shift_schedule.up_mph[2][4], 100.0);
+        assert_eq!(car.engine.fuel_density_kg_per_l, 0.7197);
+    }
+
+    #[test]
+    fn reference_idle_fuel_is_the_willans_extrapolation_of_the_map() {
+        let e = VehicleData::reference().engine;
+        let zero_torque = |row: &[f64]| {
+            // Linear through the first two torque columns, evaluated at zero torque.
+            let (t0, t1) = (e.map_torque_nm[0], e.map_torque_nm[1]);
+            row[0] - t0 * (row[1] - row[0]) / (t1 - t0)
+        };
+        let at_500 = zero_torque(&e.fuel_rate_g_per_s[0]);
+        let at_1000 = zero_torque(&e.fuel_rate_g_per_s[1]);
+        let at_idle = at_500 + (e.idle_speed_rpm - 500.0) / 500.0 * (at_1000 - at_500);
+        assert!(
+            (at_idle - e.idle_fuel_rate_g_per_s).abs() < 1e-9,
+            "{at_idle}"
+        );
+    }
+
+    #[test]
+    fn brake_capacity_reaches_the_grip_limit_on_a_level_road() {
+        let car = VehicleData::reference();
+        let grip_torque = car.wheel.tire_road_friction
+            * car.body.mass_kg
+            * car.body.gravity_m_per_s2
+            * car.wheel.radius_m;
+        assert!((car.wheel.max_brake_torque_nm - grip_torque).abs() < 1.0);
+    }
+
+    #[test]
+    fn validation_names_the_field_and_the_value() {
+        let mut car = VehicleData::reference();
+        car.body.mass_kg = -3.0;
+        assert_eq!(
+            invalid_message(&car),
+            "vehicle data: body.mass_kg must be > 0, got -3"
+        );
+
+        let mut car = VehicleData::reference();
+        car.engine.max_torque_nm.pop();
+        assert_eq!(
+            invalid_message(&car),
+            "vehicle data: engine.max_torque_nm has 11 values, but engine.map_speed_rpm has 12"
+        );
+
+        let mut car = VehicleData::reference();
+        car.engine.fuel_rate_g_per_s[3].push(1.0);
+        assert!(invalid_message(&car).contains("engine.fuel_rate_g_per_s[3] has 12 values"));
+
+        let mut car = VehicleData::reference();
+        car.transmission.efficiency = 1.2;
+        assert!(invalid_message(&car).contains("transmission.efficiency must be in (0, 1]"));
+
+        let mut car = VehicleData::reference();
+        car.torque_converter.capacity_factor_nm_per_rpm2[10] = 1e-6;
+        assert!(invalid_message(&car).contains("capacity_factor_nm_per_rpm2[10] must be 0"));
+
+        let mut car = VehicleData::reference();
+        car.transmission.gear_ratios.push(0.6);
+        assert!(invalid_message(&car).contains("shift_schedule.up_mph has 3 curves"));
+
+        let mut car = VehicleData::reference();
+        car.engine.map_speed_rpm[3] = 1000.0;
+        assert!(invalid_message(&car).contains("engine.map_speed_rpm must increase strictly"));
+    }
+
+    #[test]
+    fn json_round_trip_gives_the_same_car() {
+        let car = VehicleData::reference();
+        let text = serde_json::to_string(&car).unwrap();
+        assert_eq!(VehicleData::from_json_str(&text).unwrap(), car);
+    }
+
+    #[test]
+    fn syntax_and_type_errors_name_file_field_and_line() {
+        let dir = std::env::temp_dir().join(format!("vehicle-data-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+
+        let bad_toml = REFERENCE_TOML.replace("mass_kg = 1500.0", "mass_kg = \"heavy\"");
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, bad_toml).unwrap();
+        let err = VehicleData::from_path(&path).unwrap_err();
+        assert_eq!(err.field(), Some("body.mass_kg"));
+        let text = err.to_string();
+        assert!(
+            text.contains("bad.toml") && text.contains("body.mass_kg"),
+            "{text}"
+        );
+        assert!(text.contains("(line 10)"), "{text}");
+
+        let mut car = serde_json::to_value(VehicleData::reference()).unwrap();
+        car["engine"]["inertia_kg_m2"] = serde_json::json!([1]);
+        let path = dir.join("bad.json");
+        std::fs::write(&path, car.to_string()).unwrap();
+        let err = VehicleData::from_path(&path).unwrap_err();
+        assert_eq!(err.field(), Some("engine.inertia_kg_m2"));
+        assert!(err.to_string().contains("bad.json"));
+
+        let mut car = serde_json::to_value(VehicleData::reference()).unwrap();
+        car["wheel"]["radius_m"] = serde_json::json!(0.0);
+        let path = dir.join("flat_tyre.json");
+        std::fs::write(&path, car.to_string()).unwrap();
+        let err = VehicleData::from_path(&path).unwrap_err();
+        assert!(
+            err.to_string()
+                .ends_with("flat_tyre.json: wheel.radius_m must be > 0, got 0"),
+            "{err}"
+        );
+
+        let path = dir.join("car.yaml");
+        std::fs::write(&path, "x").unwrap();
+        assert!(matches!(
+            VehicleData::from_path(&path),
+            Err(DataError::UnknownFormat { .. })
+        ));
+        assert!(matches!(
+            VehicleData::from_path(&dir.join("missing.toml")),
+            Err(DataError::Read { .. })
+        ));
+
+        let unknown = REFERENCE_TOML.replace("mass_kg = 1500.0", "mass_kg = 1500.0\nmas_kg = 1");
+        let err = VehicleData::from_toml_str(&unknown).unwrap_err();
+        assert!(err.to_string().contains("unknown field `mas_kg`"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn toml_file_round_trips_through_from_path() {
+        let dir = std::env::temp_dir().join(format!("vehicle-data-rt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("car.toml");
+        let mut car = VehicleData::reference();
+        car.body.mass_kg = 1800.0;
+        std::fs::write(&path, toml::to_string(&car).unwrap()).unwrap();
+        assert_eq!(VehicleData::from_path(&path).unwrap(), car);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -2,4 +2,6 @@
 //! and its data (the reference vehicle and the vehicle-file schema). No FMI here.
 
 pub mod data;
+pub mod engine;
 pub mod table;
+pub mod units;

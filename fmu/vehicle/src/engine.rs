@@ -1,0 +1,444 @@
+//! The engine: torque limits (full-load and closed-throttle curves), the delivered torque for a
+//! torque command, and the fuel rate from the speed x torque map.
+//!
+//! Speeds are in rad/s and torques in N.m at this interface; the maps are kept in the data's
+//! rpm.
+//!
+//! Fuel-map extension (the map covers 15.6..171.6 N.m and 500..6000 rpm):
+//! - Between zero torque and the map's lowest torque the fuel rate is linear from the
+//!   zero-torque fuel rate `f0(n)` to the map. `f0(n)` is the map's own Willans-line
+//!   extrapolation (each speed row extended linearly through its first two points to zero
+//!   torque), shifted by a constant so that `f0(idle speed)` equals the idle fuel rate: with the
+//!   reference data the shift is zero, and a different idle fuel figure moves the whole line.
+//! - Below zero torque (closed throttle, engine driven, fuel not cut) the fuel rate falls
+//!   linearly from `f0(n)` at zero torque to the idle fuel level at the closed-throttle torque:
+//!   the throttle is shut and only what keeps the engine firing is burnt.
+//! - Below the map's lowest speed the fuel rate at a torque is that of the lowest map speed
+//!   scaled by speed (constant fuel per revolution), so it vanishes at standstill.
+//! - With the fuel cut-off on, a closed throttle (command <= 0) above the cut-off speed burns no
+//!   fuel, and the engine then delivers its closed-throttle (motoring) torque.
+//!
+//! Rev limiter: above the maximum speed the upper torque limit falls linearly to the
+//! closed-throttle torque over [`REV_LIMITER_BAND_RPM`].
+//!
+//! Stall guard: below idle speed the delivered torque is at least
+//! [`STALL_GUARD_GAIN_NM_PER_RAD_S`] x (idle speed - speed), within the full-load curve. Holding
+//! idle is the engine controller's job; this keeps the plant from stalling when a controller
+//! asks for less than the idle load (a real engine's own idle control does the same). With a
+//! controller that holds idle it never acts.
+
+use crate::data::{DataError, EngineData};
+use crate::table::{Table1, Table2};
+use crate::units::{rad_per_s_to_rpm, rpm_to_rad_per_s};
+
+/// Width of the rev limiter's torque ramp above the maximum speed.
+pub const REV_LIMITER_BAND_RPM: f64 = 100.0;
+
+/// Stall guard stiffness: 10 N.m per rad/s holds the converter's idle load at standstill in
+/// gear (about 46 N.m at 800 rpm with the reference converter) some 44 rpm below idle, and keeps
+/// the engine-speed loop well inside the stability limit of the explicit solver at 0.01 s
+/// (time constant inertia / gain = 10 ms with the reference inertia).
+pub const STALL_GUARD_GAIN_NM_PER_RAD_S: f64 = 10.0;
+
+/// What the engine does at one speed and torque command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EngineOutput {
+    /// Brake torque delivered to the crankshaft.
+    pub torque_nm: f64,
+    pub fuel_rate_g_per_s: f64,
+    /// True when the fuel is cut (closed throttle above the cut-off speed).
+    pub fuel_cut: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Engine {
+    fuel_map: Table2,
+    /// Willans-line zero-torque fuel rate at each map speed (before the idle shift).
+    zero_torque_fuel_map: Table1,
+    full_load: Table1,
+    closed_throttle: Table1,
+    lowest_map_speed_rpm: f64,
+    lowest_map_torque_nm: f64,
+    /// Added to the Willans line so it meets the idle fuel rate at idle speed.
+    zero_torque_fuel_shift_g_per_s: f64,
+    inertia_kg_m2: f64,
+    idle_speed_rad_s: f64,
+    max_speed_rpm: f64,
+    idle_fuel_rate_g_per_s: f64,
+    fuel_cutoff_speed_rad_s: f64,
+    fuel_cutoff_enabled: bool,
+    fuel_lhv_j_per_g: f64,
+}
+
+/// Fuel rate at zero torque of each map row, extrapolated linearly through its first two
+/// torque points.
+fn willans_zero_torque_fuel(data: &EngineData) -> Vec<f64> {
+    let (t0, t1) = (data.map_torque_nm[0], data.map_torque_nm[1]);
+    data.fuel_rate_g_per_s
+        .iter()
+        .map(|row| row[0] - t0 * (row[1] - row[0]) / (t1 - t0))
+        .collect()
+}
+
+fn table_error(field: &str, e: crate::table::TableError) -> DataError {
+    DataError::Invalid {
+        path: None,
+        field: field.to_string(),
+        problem: e.to_string(),
+    }
+}
+
+impl Engine {
+    /// Builds the engine from its data, fuel cut-off switched on.
+    pub fn new(data: &EngineData) -> Result<Engine, DataError> {
+        data.validate()?;
+        let speeds = data.map_speed_rpm.clone();
+        let fuel_map = Table2::new(
+            speeds.clone(),
+            data.map_torque_nm.clone(),
+            &data.fuel_rate_g_per_s,
+        )
+        .map_err(|e| table_error("engine.fuel_rate_g_per_s", e))?;
+        let zero_torque_fuel_map = Table1::new(speeds.clone(), willans_zero_torque_fuel(data))
+            .map_err(|e| table_error("engine.fuel_rate_g_per_s", e))?;
+        let full_load = Table1::new(speeds.clone(), data.max_torque_nm.clone())
+            .map_err(|e| table_error("engine.max_torque_nm", e))?;
+        let closed_throttle = Table1::new(speeds, data.closed_throttle_torque_nm.clone())
+            .map_err(|e| table_error("engine.closed_throttle_torque_nm", e))?;
+        let mut engine = Engine {
+            fuel_map,
+            zero_torque_fuel_map,
+            full_load,
+            closed_throttle,
+            lowest_map_speed_rpm: data.map_speed_rpm[0],
+            lowest_map_torque_nm: data.map_torque_nm[0],
+            zero_torque_fuel_shift_g_per_s: 0.0,
+            inertia_kg_m2: data.inertia_kg_m2,
+            idle_speed_rad_s: rpm_to_rad_per_s(data.idle_speed_rpm),
+            max_speed_rpm: data.max_speed_rpm,
+            idle_fuel_rate_g_per_s: data.idle_fuel_rate_g_per_s,
+            fuel_cutoff_speed_rad_s: rpm_to_rad_per_s(data.fuel_cutoff_above_rpm),
+            fuel_cutoff_enabled: true,
+            fuel_lhv_j_per_g: data.fuel_lower_heating_value_j_per_g,
+        };
+        engine.zero_torque_fuel_shift_g_per_s = engine.zero_torque_fuel_shift(data);
+        Ok(engine)
+    }
+
+    /// Switches deceleration fuel cut-off on or off.
+    pub fn with_fuel_cutoff(mut self, enabled: bool) -> Engine {
+        self.fuel_cutoff_enabled = enabled;
+        self
+    }
+
+    pub fn inertia_kg_m2(&self) -> f64 {
+        self.inertia_kg_m2
+    }
+
+    pub fn idle_speed_rad_s(&self) -> f64 {
+        self.idle_speed_rad_s
+    }
+
+    pub fn max_speed_rad_s(&self) -> f64 {
+        rpm_to_rad_per_s(self.max_speed_rpm)
+    }
+
+    pub fn idle_fuel_rate_g_per_s(&self) -> f64 {
+        self.idle_fuel_rate_g_per_s
+    }
+
+    pub fn fuel_lhv_j_per_g(&self) -> f64 {
+        self.fuel_lhv_j_per_g
+    }
+
+    /// Full-load (wide-open throttle) torque at a speed, from the curve alone (end values held
+    /// outside the map's speeds; no rev limiter).
+    #[inline]
+    pub fn full_load_torque_nm(&self, speed_rad_s: f64) -> f64 {
+        self.full_load.eval(rad_per_s_to_rpm(speed_rad_s))
+    }
+
+    /// Closed-throttle (motoring) torque at a speed; negative.
+    #[inline]
+    pub fn closed_throttle_torque_nm(&self, speed_rad_s: f64) -> f64 {
+        self.closed_throttle.eval(rad_per_s_to_rpm(speed_rad_s))
+    }
+
+    /// Largest torque the engine delivers at a speed: the full-load curve, ramped down to the
+    /// closed-throttle curve by the rev limiter above the maximum speed.
+    #[inline]
+    pub fn max_torque_nm(&self, speed_rad_s: f64) -> f64 {
+        let full = self.full_load_torque_nm(speed_rad_s);
+        let over_rpm = rad_per_s_to_rpm(speed_rad_s) - self.max_speed_rpm;
+        if over_rpm <= 0.0 {
+            return full;
+        }
+        let cut = (over_rpm / REV_LIMITER_BAND_RPM).min(1.0);
+        full + cut * (self.closed_throttle_torque_nm(speed_rad_s) - full)
+    }
+
+    /// The stall guard's minimum torque: zero at and above idle speed.
+    #[inline]
+    pub fn stall_guard_torque_nm(&self, speed_rad_s: f64) -> f64 {
+        (STALL_GUARD_GAIN_NM_PER_RAD_S * (self.idle_speed_rad_s - speed_rad_s)).max(0.0)
+    }
+
+    /// True when a torque command at a speed cuts the fuel.
+    #[inline]
+    pub fn fuel_is_cut(&self, speed_rad_s: f64, torque_command_nm: f64) -> bool {
+        self.fuel_cutoff_enabled
+            && torque_command_nm <= 0.0
+            && speed_rad_s > self.fuel_cutoff_speed_rad_s.max(self.idle_speed_rad_s)
+    }
+
+    /// Torque and fuel for a torque command at a speed: the command limited between the
+    /// closed-throttle and the maximum torque, raised by the stall guard below idle; with the
+    /// fuel cut the engine is motored.
+    #[inline]
+    pub fn operate(&self, speed_rad_s: f64, torque_command_nm: f64) -> EngineOutput {
+        let closed = self.closed_throttle_torque_nm(speed_rad_s);
+        if self.fuel_is_cut(speed_rad_s, torque_command_nm) {
+            return EngineOutput {
+                torque_nm: closed,
+                fuel_rate_g_per_s: 0.0,
+                fuel_cut: true,
+            };
+        }
+        let max = self.max_torque_nm(speed_rad_s);
+        let limited = torque_command_nm.min(max).max(closed);
+        let guard = self.stall_guard_torque_nm(speed_rad_s);
+        let torque = if guard > 0.0 {
+            limited.max(guard.min(max))
+        } else {
+            limited
+        };
+        EngineOutput {
+            torque_nm: torque,
+            fuel_rate_g_per_s: self.fuel_rate_g_per_s(speed_rad_s, torque),
+            fuel_cut: false,
+        }
+    }
+
+    /// Fuel rate of the firing engine at a speed and brake torque (see the module docs for the
+    /// extension of the map).
+    #[inline]
+    pub fn fuel_rate_g_per_s(&self, speed_rad_s: f64, torque_nm: f64) -> f64 {
+        let speed_rpm = rad_per_s_to_rpm(speed_rad_s).max(0.0);
+        if speed_rpm >= self.lowest_map_speed_rpm {
+            return self.fuel_rate_in_speed_range(speed_rpm, torque_nm);
+        }
+        let per_revolution_scale = speed_rpm / self.lowest_map_speed_rpm;
+        per_revolution_scale * self.fuel_rate_in_speed_range(self.lowest_map_speed_rpm, torque_nm)
+    }
+
+    fn fuel_rate_in_speed_range(&self, speed_rpm: f64, torque_nm: f64) -> f64 {
+        let zero_torque_fuel = self.zero_torque_fuel_at_rpm(speed_rpm);
+        if torque_nm >= self.lowest_map_torque_nm {
+            return self.fuel_map.eval(speed_rpm, torque_nm);
+        }
+        if torque_nm >= 0.0 {
+            let map_edge = self.fuel_map.eval(speed_rpm, self.lowest_map_torque_nm);
+            let fraction = torque_nm / self.lowest_map_torque_nm;
+            return zero_torque_fuel + fraction * (map_edge - zero_torque_fuel);
+        }
+        let closed = self.closed_throttle.eval(speed_rpm);
+        let closed_fuel = self.idle_fuel_rate_g_per_s.min(zero_torque_fuel);
+        if torque_nm <= closed {
+            return closed_fuel;
+        }
+        let fraction = torque_nm / closed;
+        zero_torque_fuel + fraction * (closed_fuel - zero_torque_fuel)
+    }
+
+    /// Zero-torque fuel rate `f0` at a speed inside the map's range, shifted to the idle figure.
+    fn zero_torque_fuel_at_rpm(&self, speed_rpm: f64) -> f64 {
+        (self.zero_torque_fuel_map.eval(speed_rpm) + self.zero_torque_fuel_shift_g_per_s).max(0.0)
+    }
+
+    /// The shift of the Willans line that makes the zero-torque fuel at idle speed equal the idle
+    /// fuel rate (the line is evaluated at the lowest map speed and scaled below it).
+    fn zero_torque_fuel_shift(&self, data: &EngineData) -> f64 {
+        let idle_rpm = data.idle_speed_rpm;
+        let scale = (idle_rpm / self.lowest_map_speed_rpm).min(1.0);
+        let line_at_idle = self.zero_torque_fuel_map.eval(idle_rpm);
+        data.idle_fuel_rate_g_per_s / scale - line_at_idle
+    }
+
+    /// Engine speed change rate: `J dw/dt = T_engine - T_load`.
+    #[inline]
+    pub fn acceleration_rad_s2(&self, torque_nm: f64, load_torque_nm: f64) -> f64 {
+        (torque_nm - load_torque_nm) / self.inertia_kg_m2
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::VehicleData;
+
+    fn reference() -> (Engine, EngineData) {
+        let data = VehicleData::reference().engine;
+        (Engine::new(&data).unwrap(), data)
+    }
+
+    fn rad_s(rpm: f64) -> f64 {
+        rpm_to_rad_per_s(rpm)
+    }
+
+    /// Equal up to the rounding of the rpm <-> rad/s conversion.
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-9
+    }
+
+    #[test]
+    fn fuel_rate_equals_the_map_at_every_breakpoint() {
+        let (engine, data) = reference();
+        for (i, &n) in data.map_speed_rpm.iter().enumerate() {
+            for (j, &t) in data.map_torque_nm.iter().enumerate() {
+                let fuel = engine.fuel_rate_g_per_s(rad_s(n), t);
+                assert!(
+                    (fuel - data.fuel_rate_g_per_s[i][j]).abs() < 1e-12,
+                    "{n} rpm {t} N.m: {fuel}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn fuel_at_idle_and_zero_torque_is_the_idle_figure() {
+        let (engine, data) = reference();
+        let idle = engine.idle_speed_rad_s();
+        assert!((idle - 800.0 * std::f64::consts::PI / 30.0).abs() < 1e-12);
+        let fuel = engine.fuel_rate_g_per_s(idle, 0.0);
+        assert!((fuel - data.idle_fuel_rate_g_per_s).abs() < 1e-12, "{fuel}");
+        // A zero command at idle burns the idle fuel.
+        let out = engine.operate(idle, 0.0);
+        assert_eq!(out.torque_nm, 0.0);
+        assert!((out.fuel_rate_g_per_s - 0.144418).abs() < 1e-9);
+    }
+
+    #[test]
+    fn another_idle_fuel_figure_moves_the_zero_torque_line() {
+        let mut data = VehicleData::reference().engine;
+        data.idle_fuel_rate_g_per_s = 0.2;
+        let engine = Engine::new(&data).unwrap();
+        let fuel = engine.fuel_rate_g_per_s(engine.idle_speed_rad_s(), 0.0);
+        assert!((fuel - 0.2).abs() < 1e-12);
+        // The map itself is untouched.
+        assert!(close(
+            engine.fuel_rate_g_per_s(rad_s(2000.0), 62.4),
+            1.09126
+        ));
+    }
+
+    #[test]
+    fn below_the_map_the_fuel_follows_the_willans_line_to_zero_torque() {
+        let (engine, _) = reference();
+        // 3000 rpm row: 0.71063 at 15.6 N.m, 0.99488 at 31.2 N.m -> 0.42638 at 0 N.m.
+        let f0 = engine.fuel_rate_g_per_s(rad_s(3000.0), 0.0);
+        assert!((f0 - 0.42638).abs() < 1e-9, "{f0}");
+        let half = engine.fuel_rate_g_per_s(rad_s(3000.0), 7.8);
+        assert!((half - 0.5 * (0.42638 + 0.71063)).abs() < 1e-9, "{half}");
+    }
+
+    #[test]
+    fn fuel_rate_is_monotone_in_torque_and_continuous() {
+        let (engine, _) = reference();
+        for n in (300..=6200).step_by(100) {
+            let speed = rad_s(n as f64);
+            let closed = engine.closed_throttle_torque_nm(speed);
+            let full = engine.full_load_torque_nm(speed);
+            let steps = 400;
+            let mut previous = engine.fuel_rate_g_per_s(speed, closed);
+            for k in 1..=steps {
+                let t = closed + (full - closed) * k as f64 / steps as f64;
+                let fuel = engine.fuel_rate_g_per_s(speed, t);
+                assert!(fuel >= previous - 1e-12, "{n} rpm, {t} N.m");
+                // No jumps: a step of under 0.6 N.m changes the fuel by little.
+                assert!(fuel - previous < 0.05, "{n} rpm, {t} N.m: jump");
+                previous = fuel;
+            }
+        }
+    }
+
+    #[test]
+    fn motoring_fuel_falls_to_the_idle_level_at_closed_throttle() {
+        let (engine, _) = reference();
+        let engine = engine.with_fuel_cutoff(false);
+        let speed = rad_s(3000.0);
+        let out = engine.operate(speed, -500.0);
+        assert!(close(out.torque_nm, -60.58));
+        assert!((out.fuel_rate_g_per_s - 0.144418).abs() < 1e-9);
+        assert!(!out.fuel_cut);
+    }
+
+    #[test]
+    fn fuel_is_cut_on_a_closed_throttle_above_the_cutoff_speed_only() {
+        let (engine, _) = reference();
+        let out = engine.operate(rad_s(2000.0), 0.0);
+        assert!(out.fuel_cut);
+        assert_eq!(out.fuel_rate_g_per_s, 0.0);
+        assert!(close(out.torque_nm, -37.11));
+        // Below the cut-off speed the engine keeps firing.
+        let out = engine.operate(rad_s(1100.0), 0.0);
+        assert!(!out.fuel_cut);
+        assert_eq!(out.torque_nm, 0.0);
+        assert!(out.fuel_rate_g_per_s > 0.144418);
+        // A positive command never cuts.
+        assert!(!engine.operate(rad_s(2000.0), 1.0).fuel_cut);
+    }
+
+    #[test]
+    fn torque_command_is_limited_between_the_curves() {
+        let (engine, _) = reference();
+        let speed = rad_s(2500.0);
+        assert!(close(engine.operate(speed, 1000.0).torque_nm, 165.36));
+        assert_eq!(engine.operate(speed, 100.0).torque_nm, 100.0);
+        let engine = engine.with_fuel_cutoff(false);
+        assert!(close(engine.operate(speed, -1000.0).torque_nm, -48.44));
+        // Between breakpoints the curves interpolate: 2250 rpm -> (158.34 + 165.36) / 2.
+        assert!((engine.full_load_torque_nm(rad_s(2250.0)) - 161.85).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rev_limiter_removes_the_torque_above_max_speed() {
+        let (engine, _) = reference();
+        assert!(close(engine.max_torque_nm(rad_s(6000.0)), 151.32));
+        let halfway = engine.max_torque_nm(rad_s(6050.0));
+        assert!((halfway - 0.5 * (151.32 - 150.63)).abs() < 1e-9);
+        assert!(close(engine.max_torque_nm(rad_s(6200.0)), -150.63));
+        assert!(close(
+            engine.operate(rad_s(6200.0), 150.0).torque_nm,
+            -150.63
+        ));
+    }
+
+    #[test]
+    fn stall_guard_acts_below_idle_only() {
+        let (engine, _) = reference();
+        let idle = engine.idle_speed_rad_s();
+        assert_eq!(engine.operate(idle, 0.0).torque_nm, 0.0);
+        assert_eq!(engine.operate(idle + 10.0, 0.0).torque_nm, 0.0);
+        let below = engine.operate(idle - 4.0, 0.0).torque_nm;
+        assert!((below - 4.0 * STALL_GUARD_GAIN_NM_PER_RAD_S).abs() < 1e-9);
+        // Never more than full load, and a larger command wins.
+        assert_eq!(engine.operate(0.0, 0.0).torque_nm, 112.32);
+        assert_eq!(engine.operate(idle - 1.0, 60.0).torque_nm, 60.0);
+    }
+
+    #[test]
+    fn fuel_below_the_map_speed_scales_with_speed_and_vanishes_at_rest() {
+        let (engine, _) = reference();
+        let at_500 = engine.fuel_rate_g_per_s(rad_s(500.0), 40.0);
+        let at_250 = engine.fuel_rate_g_per_s(rad_s(250.0), 40.0);
+        assert!((at_250 - 0.5 * at_500).abs() < 1e-12);
+        assert_eq!(engine.fuel_rate_g_per_s(0.0, 40.0), 0.0);
+    }
+
+    #[test]
+    fn inertia_sets_the_speed_change_rate() {
+        let (engine, _) = reference();
+        assert_eq!(engine.inertia_kg_m2(), 0.1);
+        assert!((engine.acceleration_rad_s2(50.0, 40.0) - 100.0).abs() < 1e-12);
+    }
+}
