@@ -1,0 +1,351 @@
+//! The human driver: a PI controller on the speed error whose output is one pedal signal
+//! `u` in −1..1, split into accelerator (positive part) and brake (negative part).
+//!
+//! ```text
+//! e       = v_target − v                                   [m/s]
+//! u_ff    = k_ff · (v_ahead − v_target) / T_ahead          [pedal]
+//! u       = clamp(kp · e + I + u_ff, −1, 1)
+//! dI/dt   = ki · e      unless u is saturated and e pushes it further (conditional integration)
+//! ```
+//!
+//! At standstill (target and vehicle speed both below `stop_speed`) the driver holds the brake
+//! pedal at `hold_brake_pedal` and resets the integrator, so the car does not creep on the
+//! torque converter and every launch starts from the same state.
+
+use serde::{Deserialize, Serialize};
+
+/// Gains and thresholds of the driver. Pedals are fractions (0..1), speeds m/s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DriverParameters {
+    /// Proportional gain, pedal per m/s of speed error (10: 0.1 m/s of error is full pedal).
+    pub kp: f64,
+    /// Integral gain, pedal per metre of integrated speed error (m/s · s).
+    pub ki: f64,
+    /// Feed-forward gain, pedal per m/s² of acceleration the trace asks for ahead; 0 switches
+    /// the feed-forward off.
+    pub feed_forward_gain: f64,
+    /// How far ahead `target_speed_ahead` looks, s.
+    pub look_ahead_time: f64,
+    /// Below this speed the car counts as stopped and a target below it as zero, m/s.
+    pub stop_speed: f64,
+    /// Brake pedal held while stopped with a zero target.
+    pub hold_brake_pedal: f64,
+}
+
+impl DriverParameters {
+    /// The values the FMU starts with: the seed's PI gains and a tuned feed-forward.
+    pub const DEFAULT: DriverParameters = DriverParameters {
+        kp: 10.0,
+        ki: 1.0,
+        feed_forward_gain: 0.1,
+        look_ahead_time: 1.0,
+        stop_speed: 0.1,
+        hold_brake_pedal: 0.5,
+    };
+
+    /// Every parameter finite and in its physical range; the error names the parameter.
+    pub fn check(&self) -> Result<(), String> {
+        let non_negative = [
+            ("driver.kp", self.kp),
+            ("driver.ki", self.ki),
+            ("driver.feedForwardGain", self.feed_forward_gain),
+            ("driver.stopSpeed", self.stop_speed),
+        ];
+        for (name, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{name} = {value}: must be finite and >= 0"));
+            }
+        }
+        if !(self.look_ahead_time.is_finite() && self.look_ahead_time > 0.0) {
+            return Err(format!(
+                "driver.lookAheadTime = {}: must be finite and > 0",
+                self.look_ahead_time
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.hold_brake_pedal) {
+            return Err(format!(
+                "driver.holdBrakePedal = {}: must be within 0..1",
+                self.hold_brake_pedal
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the driver sees at one instant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriverInputs {
+    /// The trace speed now, m/s.
+    pub target_speed: f64,
+    /// The trace speed `look_ahead_time` ahead, m/s.
+    pub target_speed_ahead: f64,
+    /// The car's speed, m/s.
+    pub vehicle_speed: f64,
+}
+
+/// The driver's output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pedals {
+    /// 0..1
+    pub accelerator: f64,
+    /// 0..1
+    pub brake: f64,
+    /// True while the car is held on the brakes at standstill.
+    pub standstill_hold: bool,
+}
+
+/// The PI driver and its one state, the integral term.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpeedController {
+    params: DriverParameters,
+    /// `∫ ki · e dt`, in pedal units, kept within −1..1.
+    integral: f64,
+}
+
+impl SpeedController {
+    pub fn new(params: DriverParameters) -> Self {
+        SpeedController {
+            params,
+            integral: 0.0,
+        }
+    }
+
+    pub fn parameters(&self) -> &DriverParameters {
+        &self.params
+    }
+
+    /// The integral term, pedal units.
+    pub fn integral(&self) -> f64 {
+        self.integral
+    }
+
+    /// True when the car is stopped and the trace asks for zero speed.
+    pub fn holds(&self, inputs: &DriverInputs) -> bool {
+        inputs.target_speed < self.params.stop_speed
+            && inputs.vehicle_speed < self.params.stop_speed
+    }
+
+    /// The feed-forward pedal from the acceleration the trace asks for over the look-ahead.
+    pub fn feed_forward(&self, inputs: &DriverInputs) -> f64 {
+        let required_acceleration =
+            (inputs.target_speed_ahead - inputs.target_speed) / self.params.look_ahead_time;
+        self.params.feed_forward_gain * required_acceleration
+    }
+
+    /// The unsaturated pedal demand `kp · e + I + u_ff`.
+    pub fn demand(&self, inputs: &DriverInputs) -> f64 {
+        let error = inputs.target_speed - inputs.vehicle_speed;
+        self.params.kp * error + self.integral + self.feed_forward(inputs)
+    }
+
+    /// The pedals for these inputs with the current integral.
+    pub fn pedals(&self, inputs: &DriverInputs) -> Pedals {
+        if self.holds(inputs) {
+            return Pedals {
+                accelerator: 0.0,
+                brake: self.params.hold_brake_pedal,
+                standstill_hold: true,
+            };
+        }
+        let pedal = self.demand(inputs).clamp(-1.0, 1.0);
+        Pedals {
+            accelerator: pedal.max(0.0),
+            brake: (-pedal).max(0.0),
+            standstill_hold: false,
+        }
+    }
+
+    /// Advance the integral over `step` seconds with `inputs` held, and return the pedals at
+    /// the end of the step.
+    pub fn advance(&mut self, inputs: &DriverInputs, step: f64) -> Pedals {
+        if self.holds(inputs) {
+            self.integral = 0.0;
+        } else {
+            let error = inputs.target_speed - inputs.vehicle_speed;
+            let demand = self.demand(inputs);
+            // Conditional integration: an output saturated in the direction the error pushes
+            // would only wind the integral up.
+            let pushing_past_limit =
+                (demand >= 1.0 && error > 0.0) || (demand <= -1.0 && error < 0.0);
+            if !pushing_past_limit {
+                self.integral = (self.integral + self.params.ki * error * step).clamp(-1.0, 1.0);
+            }
+        }
+        self.pedals(inputs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn inputs(target: f64, ahead: f64, speed: f64) -> DriverInputs {
+        DriverInputs {
+            target_speed: target,
+            target_speed_ahead: ahead,
+            vehicle_speed: speed,
+        }
+    }
+
+    fn pi_only() -> DriverParameters {
+        DriverParameters {
+            feed_forward_gain: 0.0,
+            ..DriverParameters::DEFAULT
+        }
+    }
+
+    #[test]
+    fn proportional_term_is_kp_times_error() {
+        let driver = SpeedController::new(pi_only());
+        // 0.03 m/s too slow: 10 · 0.03 = 0.3 accelerator.
+        let p = driver.pedals(&inputs(10.0, 10.0, 9.97));
+        assert_relative_eq!(p.accelerator, 0.3, epsilon = 1e-12);
+        assert_eq!(p.brake, 0.0);
+        // 0.05 m/s too fast: 0.5 brake.
+        let p = driver.pedals(&inputs(10.0, 10.0, 10.05));
+        assert_eq!(p.accelerator, 0.0);
+        assert_relative_eq!(p.brake, 0.5, epsilon = 1e-12);
+        // 0.1 m/s of error is full pedal, more stays full.
+        assert_relative_eq!(
+            driver.pedals(&inputs(10.0, 10.0, 9.9)).accelerator,
+            1.0,
+            epsilon = 1e-12
+        );
+        assert_eq!(driver.pedals(&inputs(10.0, 10.0, 5.0)).accelerator, 1.0);
+        assert_eq!(driver.pedals(&inputs(10.0, 10.0, 15.0)).brake, 1.0);
+    }
+
+    #[test]
+    fn integral_term_accumulates_ki_times_error() {
+        let mut driver = SpeedController::new(pi_only());
+        // e = 0.02 m/s held for 100 steps of 0.01 s: I = 1 · 0.02 · 1 s = 0.02.
+        let i = inputs(10.0, 10.0, 9.98);
+        let mut last = driver.pedals(&i);
+        for _ in 0..100 {
+            last = driver.advance(&i, 0.01);
+        }
+        assert_relative_eq!(driver.integral(), 0.02, epsilon = 1e-12);
+        // pedal = kp e + I = 0.2 + 0.02
+        assert_relative_eq!(last.accelerator, 0.22, epsilon = 1e-12);
+        // With zero error the integral alone holds the pedal (the cruise state).
+        let p = driver.advance(&inputs(10.0, 10.0, 10.0), 0.01);
+        assert_relative_eq!(p.accelerator, 0.02, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn anti_windup_stops_integrating_at_saturation() {
+        let mut driver = SpeedController::new(pi_only());
+        // 1 m/s too slow: demand 10, saturated; 10 s of this must not wind the integral up.
+        for _ in 0..1000 {
+            let p = driver.advance(&inputs(10.0, 10.0, 9.0), 0.01);
+            assert_eq!(p.accelerator, 1.0);
+        }
+        assert_eq!(driver.integral(), 0.0);
+        // So the pedal comes off as soon as the car is 0.1 m/s fast, not seconds later.
+        let p = driver.advance(&inputs(10.0, 10.0, 10.1), 0.01);
+        assert_eq!(p.accelerator, 0.0);
+        assert!(p.brake > 0.9);
+        // Braking saturated the other way: likewise frozen.
+        let mut driver = SpeedController::new(pi_only());
+        for _ in 0..1000 {
+            driver.advance(&inputs(5.0, 5.0, 7.0), 0.01);
+        }
+        assert_eq!(driver.integral(), 0.0);
+    }
+
+    #[test]
+    fn saturated_output_still_integrates_when_the_error_pulls_back() {
+        // The feed-forward saturates the pedal although the car is slightly fast: the error
+        // pulls the output back inside, so the integral keeps following it.
+        let params = DriverParameters {
+            feed_forward_gain: 0.5,
+            ..DriverParameters::DEFAULT
+        };
+        let mut driver = SpeedController::new(params);
+        let fast_while_trace_climbs = inputs(10.0, 13.0, 10.02);
+        assert!(driver.demand(&fast_while_trace_climbs) > 1.0);
+        let p = driver.advance(&fast_while_trace_climbs, 0.01);
+        assert_eq!(p.accelerator, 1.0);
+        assert_relative_eq!(driver.integral(), -0.0002, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn pedals_are_never_both_pressed_and_stay_within_range() {
+        let driver = SpeedController::new(DriverParameters::DEFAULT);
+        for k in -300..=300 {
+            let speed = 10.0 + f64::from(k) * 0.001;
+            let p = driver.pedals(&inputs(10.0, 10.5, speed));
+            assert!((0.0..=1.0).contains(&p.accelerator));
+            assert!((0.0..=1.0).contains(&p.brake));
+            assert!(p.accelerator == 0.0 || p.brake == 0.0);
+        }
+    }
+
+    #[test]
+    fn feed_forward_adds_the_pedal_for_the_acceleration_ahead() {
+        let params = DriverParameters {
+            feed_forward_gain: 0.2,
+            ..DriverParameters::DEFAULT
+        };
+        let driver = SpeedController::new(params);
+        // Trace 1.5 m/s higher 1 s ahead: 1.5 m/s² · 0.2 = 0.3 pedal at zero error.
+        let p = driver.pedals(&inputs(10.0, 11.5, 10.0));
+        assert_relative_eq!(p.accelerator, 0.3, epsilon = 1e-12);
+        // Decelerating trace: brake ahead of the error.
+        let p = driver.pedals(&inputs(10.0, 9.0, 10.0));
+        assert_relative_eq!(p.brake, 0.2, epsilon = 1e-12);
+        // Gain 0 switches it off.
+        let driver = SpeedController::new(pi_only());
+        assert_eq!(driver.pedals(&inputs(10.0, 11.5, 10.0)).accelerator, 0.0);
+    }
+
+    #[test]
+    fn brake_is_held_at_standstill_and_the_integral_reset() {
+        let mut driver = SpeedController::new(DriverParameters::DEFAULT);
+        for _ in 0..100 {
+            driver.advance(&inputs(3.0, 3.0, 2.99), 0.01);
+        }
+        assert!(driver.integral() > 0.0);
+        // Trace at zero, car stopped: hold brake, no accelerator, integral cleared, even though
+        // the trace starts to move within the look-ahead.
+        let p = driver.advance(&inputs(0.0, 1.2, 0.0), 0.01);
+        assert_eq!(
+            p,
+            Pedals {
+                accelerator: 0.0,
+                brake: 0.5,
+                standstill_hold: true
+            }
+        );
+        assert_eq!(driver.integral(), 0.0);
+        // Trace at zero but the car still rolling: the PI brakes it (full pedal at 0.5 m/s).
+        let p = driver.advance(&inputs(0.0, 0.0, 0.5), 0.01);
+        assert!(!p.standstill_hold);
+        assert_eq!(p.brake, 1.0);
+        // The trace moves off: the hold is released and the pedal follows the PI.
+        let p = driver.advance(&inputs(0.3, 1.5, 0.0), 0.01);
+        assert!(!p.standstill_hold);
+        assert_eq!(p.accelerator, 1.0);
+    }
+
+    #[test]
+    fn parameters_out_of_range_are_named() {
+        let bad = DriverParameters {
+            kp: -1.0,
+            ..DriverParameters::DEFAULT
+        };
+        assert!(bad.check().unwrap_err().contains("driver.kp"));
+        let bad = DriverParameters {
+            hold_brake_pedal: 1.5,
+            ..DriverParameters::DEFAULT
+        };
+        assert!(bad.check().unwrap_err().contains("driver.holdBrakePedal"));
+        let bad = DriverParameters {
+            look_ahead_time: 0.0,
+            ..DriverParameters::DEFAULT
+        };
+        assert!(bad.check().unwrap_err().contains("driver.lookAheadTime"));
+        assert_eq!(DriverParameters::DEFAULT.check(), Ok(()));
+    }
+}

@@ -1,0 +1,316 @@
+//! The engine control unit: accelerator pedal → engine torque command, with an idle-speed
+//! governor and a rev limiter.
+//!
+//! ```text
+//! T_gov = clamp(kp_gov · (ω_idle − ω) + I_gov, T_closed(ω), T_full(ω))
+//! T_cmd = max(pedal · T_full(ω), T_gov)        (ω ≤ ω_max)
+//! T_cmd = T_closed(ω)                          (ω > ω_max: rev limiter)
+//! ```
+//!
+//! Far above idle the governor term sits on its lower clamp, the closed-throttle (motoring)
+//! torque, so a released pedal commands the motoring torque: a negative command, on which the
+//! plant decides whether fuel is cut (its fuel cut-off switch and speed). Near and below idle the
+//! governor takes over and holds idle speed, against the torque converter's load at standstill
+//! in gear as well as in neutral. Any pressed pedal commands at least zero torque, since a
+//! fuelled engine is never asked for its motoring torque.
+//!
+//! `I_gov` integrates `ki_gov · (ω_idle − ω)` while the governor sets the command (and is not at
+//! full load), and discharges while the engine runs above idle; it stays within
+//! `0..T_full(ω_idle)`, the torque the governor may ever need to carry.
+
+use serde::{Deserialize, Serialize};
+use vehicle::table::Table1;
+
+/// rad/s per rpm.
+pub const RAD_PER_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// Idle governor and limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EcuParameters {
+    /// Idle speed the governor holds, rad/s.
+    pub idle_speed: f64,
+    /// Governor proportional gain, N.m per rad/s below idle.
+    pub governor_kp: f64,
+    /// Governor integral gain, N.m per rad of accumulated speed deficit.
+    pub governor_ki: f64,
+    /// Above this engine speed the command is the closed-throttle torque, rad/s.
+    pub max_speed: f64,
+}
+
+impl EcuParameters {
+    /// Default governor gains. With the reference engine inertia (0.1 kg.m²) they give a
+    /// natural frequency of about 14 rad/s and a damping ratio of about 0.7, and the loop stays
+    /// stable for communication steps up to about 0.05 s.
+    pub const DEFAULT_GOVERNOR_KP: f64 = 2.0;
+    pub const DEFAULT_GOVERNOR_KI: f64 = 20.0;
+
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("ecu.idleSpeed", self.idle_speed),
+            ("engine max speed", self.max_speed),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(format!("{name} = {value}: must be finite and > 0"));
+            }
+        }
+        let non_negative = [
+            ("ecu.governorKp", self.governor_kp),
+            ("ecu.governorKi", self.governor_ki),
+        ];
+        for (name, value) in non_negative {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(format!("{name} = {value}: must be finite and >= 0"));
+            }
+        }
+        if self.max_speed <= self.idle_speed {
+            return Err(format!(
+                "ecu.idleSpeed = {} rad/s: must be below the engine's maximum speed {} rad/s",
+                self.idle_speed, self.max_speed
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The engine's torque limits against speed (rad/s → N.m), from the vehicle data.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TorqueCurves {
+    pub full_load: Table1,
+    pub closed_throttle: Table1,
+}
+
+/// The ECU and its one state, the governor's integral term.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ecu {
+    params: EcuParameters,
+    curves: TorqueCurves,
+    /// N.m
+    governor_integral: f64,
+    /// Upper bound of the integral: full-load torque at idle, N.m.
+    governor_ceiling: f64,
+}
+
+impl Ecu {
+    pub fn new(params: EcuParameters, curves: TorqueCurves) -> Self {
+        let governor_ceiling = curves.full_load.eval(params.idle_speed).max(0.0);
+        Ecu {
+            params,
+            curves,
+            governor_integral: 0.0,
+            governor_ceiling,
+        }
+    }
+
+    pub fn parameters(&self) -> &EcuParameters {
+        &self.params
+    }
+
+    /// The governor's integral term, N.m.
+    pub fn governor_integral(&self) -> f64 {
+        self.governor_integral
+    }
+
+    /// Full-load torque at `engine_speed` (rad/s), N.m.
+    pub fn full_load_torque(&self, engine_speed: f64) -> f64 {
+        self.curves.full_load.eval(engine_speed)
+    }
+
+    /// The governor's unclamped request.
+    fn governor_request(&self, engine_speed: f64) -> f64 {
+        self.params.governor_kp * (self.params.idle_speed - engine_speed) + self.governor_integral
+    }
+
+    fn command(&self, pedal: f64, engine_speed: f64, full: f64, closed: f64) -> f64 {
+        if engine_speed > self.params.max_speed {
+            return closed;
+        }
+        let governor = self
+            .governor_request(engine_speed)
+            .clamp(closed, full.max(closed));
+        let pedal = pedal.clamp(0.0, 1.0);
+        if pedal > 0.0 {
+            (pedal * full).max(governor).max(0.0)
+        } else {
+            governor
+        }
+    }
+
+    /// The torque command for `pedal` (0..1) at `engine_speed` (rad/s) with the current
+    /// governor state, N.m.
+    pub fn torque_command(&self, pedal: f64, engine_speed: f64) -> f64 {
+        let full = self.curves.full_load.eval(engine_speed);
+        let closed = self.curves.closed_throttle.eval(engine_speed);
+        self.command(pedal, engine_speed, full, closed)
+    }
+
+    /// Advance the governor over `step` seconds with the inputs held and return the torque
+    /// command at the end of the step, N.m.
+    pub fn advance(&mut self, pedal: f64, engine_speed: f64, step: f64) -> f64 {
+        let full = self.curves.full_load.eval(engine_speed);
+        let closed = self.curves.closed_throttle.eval(engine_speed);
+        let deficit = self.params.idle_speed - engine_speed;
+        let request = self.governor_request(engine_speed);
+        let governing = request > pedal.clamp(0.0, 1.0) * full;
+        // Charge only while governing and below full load (anti-windup); discharge above idle.
+        if deficit < 0.0 || (governing && request < full) {
+            self.governor_integral = (self.governor_integral
+                + self.params.governor_ki * deficit * step)
+                .clamp(0.0, self.governor_ceiling);
+        }
+        self.command(pedal, engine_speed, full, closed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn rpm(value: f64) -> f64 {
+        value * RAD_PER_S_PER_RPM
+    }
+
+    /// Full load 100 N.m at 1000 rpm rising to 160 N.m at 3000 rpm; motoring −10 → −60 N.m.
+    fn ecu() -> Ecu {
+        let speeds = vec![rpm(1000.0), rpm(3000.0), rpm(6000.0)];
+        let curves = TorqueCurves {
+            full_load: Table1::new(speeds.clone(), vec![100.0, 160.0, 150.0]).unwrap(),
+            closed_throttle: Table1::new(speeds, vec![-10.0, -60.0, -150.0]).unwrap(),
+        };
+        Ecu::new(
+            EcuParameters {
+                idle_speed: rpm(800.0),
+                governor_kp: EcuParameters::DEFAULT_GOVERNOR_KP,
+                governor_ki: EcuParameters::DEFAULT_GOVERNOR_KI,
+                max_speed: rpm(6000.0),
+            },
+            curves,
+        )
+    }
+
+    #[test]
+    fn command_is_pedal_times_full_load() {
+        let ecu = ecu();
+        assert_relative_eq!(ecu.torque_command(1.0, rpm(3000.0)), 160.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.5, rpm(3000.0)), 80.0, epsilon = 1e-9);
+        // 2000 rpm is half-way: full load 130 N.m.
+        assert_relative_eq!(ecu.torque_command(0.25, rpm(2000.0)), 32.5, epsilon = 1e-9);
+        assert_relative_eq!(ecu.full_load_torque(rpm(2000.0)), 130.0, epsilon = 1e-9);
+        // Out-of-range pedals are clamped.
+        assert_relative_eq!(ecu.torque_command(1.7, rpm(3000.0)), 160.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn released_pedal_above_idle_commands_the_motoring_torque() {
+        let ecu = ecu();
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(3000.0)), -60.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -35.0, epsilon = 1e-9);
+        // A pressed pedal never asks for negative torque.
+        assert!(ecu.torque_command(1e-6, rpm(3000.0)) >= 0.0);
+    }
+
+    #[test]
+    fn rev_limiter_cuts_to_closed_throttle() {
+        let ecu = ecu();
+        assert_relative_eq!(ecu.torque_command(1.0, rpm(6000.0)), 150.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(1.0, rpm(6100.0)), -150.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn governor_adds_torque_below_idle() {
+        let ecu = ecu();
+        // 100 rpm below idle: kp · 10.47 rad/s = 20.9 N.m at zero pedal.
+        let below = ecu.torque_command(0.0, rpm(700.0));
+        assert_relative_eq!(below, 2.0 * rpm(100.0), epsilon = 1e-9);
+        // The larger of pedal and governor: a light pedal does not drop the engine below idle.
+        assert_relative_eq!(ecu.torque_command(0.1, rpm(700.0)), below, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.5, rpm(700.0)), 50.0, epsilon = 1e-9);
+        // Never more than full load, however far below idle.
+        assert_relative_eq!(ecu.torque_command(0.0, 0.0), 100.0, epsilon = 1e-9);
+    }
+
+    /// An engine of inertia 0.1 kg.m² driving a load that the governor must carry.
+    fn run_idle(ecu: &mut Ecu, load: impl Fn(f64) -> f64, seconds: f64, step: f64) -> f64 {
+        let inertia = 0.1;
+        let mut speed = rpm(800.0);
+        let mut command = ecu.advance(0.0, speed, step);
+        let substeps = 10;
+        let n = (seconds / step).round() as usize;
+        for _ in 0..n {
+            for _ in 0..substeps {
+                let h = step / f64::from(substeps);
+                speed += h * (command - load(speed)) / inertia;
+            }
+            command = ecu.advance(0.0, speed, step);
+        }
+        speed
+    }
+
+    #[test]
+    fn governor_holds_idle_against_a_converter_load() {
+        // Torque converter at stall: 7.26e-5 N.m/rpm² · n², 46 N.m at 800 rpm.
+        let stall = |w: f64| 7.2558e-5 * (w / RAD_PER_S_PER_RPM).powi(2);
+        for step in [0.01, 0.02, 0.05] {
+            let mut ecu = ecu();
+            let speed = run_idle(&mut ecu, stall, 10.0, step);
+            assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(2.0));
+            // The integral carries the load, so there is no droop.
+            assert_relative_eq!(ecu.governor_integral(), stall(rpm(800.0)), epsilon = 0.5);
+        }
+    }
+
+    #[test]
+    fn governor_recovers_idle_after_a_load_step() {
+        let mut ecu = ecu();
+        // Settle unloaded (neutral), then engage: the load jumps to 46 N.m.
+        let speed = run_idle(&mut ecu, |_| 0.0, 2.0, 0.01);
+        assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(1.0));
+        assert_eq!(ecu.governor_integral(), 0.0);
+        let mut lowest = f64::INFINITY;
+        let mut speed = speed;
+        let mut command = ecu.advance(0.0, speed, 0.01);
+        for _ in 0..300 {
+            for _ in 0..10 {
+                speed += 0.001 * (command - 46.0) / 0.1;
+            }
+            lowest = lowest.min(speed);
+            command = ecu.advance(0.0, speed, 0.01);
+        }
+        // The dip stays within 250 rpm (no stall) and idle is back within 3 s.
+        assert!(
+            lowest > rpm(550.0),
+            "dipped to {} rpm",
+            lowest / RAD_PER_S_PER_RPM
+        );
+        assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(5.0));
+    }
+
+    #[test]
+    fn governor_integral_discharges_above_idle() {
+        let mut ecu = ecu();
+        let stall = |w: f64| 7.2558e-5 * (w / RAD_PER_S_PER_RPM).powi(2);
+        run_idle(&mut ecu, stall, 5.0, 0.01);
+        assert!(ecu.governor_integral() > 40.0);
+        // Driving at 2000 rpm: gone within 0.1 s, so coasting down commands the motoring torque.
+        for _ in 0..10 {
+            ecu.advance(0.3, rpm(2000.0), 0.01);
+        }
+        assert_eq!(ecu.governor_integral(), 0.0);
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -35.0, epsilon = 1e-9);
+    }
+
+    #[test]
+    fn parameters_out_of_range_are_named() {
+        let mut p = *ecu().parameters();
+        p.idle_speed = -1.0;
+        assert!(p.check().unwrap_err().contains("ecu.idleSpeed"));
+        let mut p = *ecu().parameters();
+        p.governor_ki = f64::NAN;
+        assert!(p.check().unwrap_err().contains("ecu.governorKi"));
+        let mut p = *ecu().parameters();
+        p.idle_speed = p.max_speed + 1.0;
+        assert!(p.check().unwrap_err().contains("maximum speed"));
+        assert_eq!(ecu().parameters().check(), Ok(()));
+    }
+}
