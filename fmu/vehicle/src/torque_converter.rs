@@ -1,0 +1,221 @@
+//! The torque converter: pump (engine side) and turbine (gearbox side) torques from the two
+//! speeds, through the speed-ratio tables.
+//!
+//! Driving (turbine at or below pump speed), with SR = turbine / pump speed:
+//! pump torque = K(SR) x n_pump[rpm]^2, turbine torque = TR(SR) x pump torque.
+//!
+//! Overrun (turbine faster than pump: the wheels drive the engine): the converter is used
+//! backwards, the turbine acting as the pump. Torque flows from turbine to pump, with the
+//! capacity factor at the inverse ratio 1/SR and the turbine speed, and no multiplication:
+//! pump torque = turbine torque = -K(1/SR) x n_turbine[rpm]^2 (TR = 1; a converter's stator
+//! freewheels in this direction, so it multiplies nothing). Since K(1) = 0 (checked by the data)
+//! both branches give zero at SR = 1, and with K linear near 1 their slopes match there too, so
+//! the torque is smooth through coupling.
+//!
+//! Pump speed near zero: the ratio is taken against the faster of the two shafts, so it is
+//! always finite; with both shafts at rest nothing is transmitted. A turbine turning backwards
+//! (SR < 0) is treated as stalled (the tables hold their SR = 0 values).
+
+use crate::data::{DataError, TorqueConverterData};
+use crate::table::Table1;
+use crate::units::rad_per_s_to_rpm;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConverterTorques {
+    /// Torque the converter takes from the engine (negative in overrun: it drives the engine).
+    pub pump_torque_nm: f64,
+    /// Torque the converter gives to the gearbox input (negative in overrun).
+    pub turbine_torque_nm: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TorqueConverter {
+    torque_ratio: Table1,
+    capacity_factor_nm_per_rpm2: Table1,
+}
+
+impl TorqueConverter {
+    pub fn new(data: &TorqueConverterData) -> Result<TorqueConverter, DataError> {
+        data.validate()?;
+        let invalid = |field: &str, e: crate::table::TableError| DataError::Invalid {
+            path: None,
+            field: field.to_string(),
+            problem: e.to_string(),
+        };
+        Ok(TorqueConverter {
+            torque_ratio: Table1::new(data.speed_ratio.clone(), data.torque_ratio.clone())
+                .map_err(|e| invalid("torque_converter.torque_ratio", e))?,
+            capacity_factor_nm_per_rpm2: Table1::new(
+                data.speed_ratio.clone(),
+                data.capacity_factor_nm_per_rpm2.clone(),
+            )
+            .map_err(|e| invalid("torque_converter.capacity_factor_nm_per_rpm2", e))?,
+        })
+    }
+
+    /// Torque ratio TR at a speed ratio (table, held at its ends).
+    #[inline]
+    pub fn torque_ratio(&self, speed_ratio: f64) -> f64 {
+        self.torque_ratio.eval(speed_ratio)
+    }
+
+    /// Capacity factor K [N.m/rpm^2] at a speed ratio (table, held at its ends).
+    #[inline]
+    pub fn capacity_factor_nm_per_rpm2(&self, speed_ratio: f64) -> f64 {
+        self.capacity_factor_nm_per_rpm2.eval(speed_ratio)
+    }
+
+    /// Turbine / pump speed, the reported speed ratio: 0 with the pump at rest.
+    #[inline]
+    pub fn speed_ratio(pump_speed_rad_s: f64, turbine_speed_rad_s: f64) -> f64 {
+        if pump_speed_rad_s > 0.0 {
+            turbine_speed_rad_s / pump_speed_rad_s
+        } else {
+            0.0
+        }
+    }
+
+    /// Pump and turbine torques at the given shaft speeds.
+    #[inline]
+    pub fn torques(&self, pump_speed_rad_s: f64, turbine_speed_rad_s: f64) -> ConverterTorques {
+        let pump = pump_speed_rad_s.max(0.0);
+        if turbine_speed_rad_s <= pump {
+            self.driving_torques(pump, turbine_speed_rad_s)
+        } else {
+            self.overrun_torques(pump, turbine_speed_rad_s)
+        }
+    }
+
+    fn driving_torques(&self, pump_rad_s: f64, turbine_rad_s: f64) -> ConverterTorques {
+        if pump_rad_s <= 0.0 {
+            return ConverterTorques {
+                pump_torque_nm: 0.0,
+                turbine_torque_nm: 0.0,
+            };
+        }
+        let speed_ratio = turbine_rad_s / pump_rad_s;
+        let pump_rpm = rad_per_s_to_rpm(pump_rad_s);
+        let pump_torque = self.capacity_factor_nm_per_rpm2(speed_ratio) * pump_rpm * pump_rpm;
+        ConverterTorques {
+            pump_torque_nm: pump_torque,
+            turbine_torque_nm: self.torque_ratio(speed_ratio) * pump_torque,
+        }
+    }
+
+    fn overrun_torques(&self, pump_rad_s: f64, turbine_rad_s: f64) -> ConverterTorques {
+        let inverse_ratio = pump_rad_s / turbine_rad_s;
+        let turbine_rpm = rad_per_s_to_rpm(turbine_rad_s);
+        let torque = -self.capacity_factor_nm_per_rpm2(inverse_ratio) * turbine_rpm * turbine_rpm;
+        ConverterTorques {
+            pump_torque_nm: torque,
+            turbine_torque_nm: torque,
+        }
+    }
+
+    /// Power dissipated in the converter: pump power in minus turbine power out (never
+    /// negative).
+    #[inline]
+    pub fn loss_power_w(
+        torques: &ConverterTorques,
+        pump_speed_rad_s: f64,
+        turbine_speed_rad_s: f64,
+    ) -> f64 {
+        torques.pump_torque_nm * pump_speed_rad_s - torques.turbine_torque_nm * turbine_speed_rad_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::VehicleData;
+    use crate::units::rpm_to_rad_per_s;
+
+    fn reference() -> (TorqueConverter, TorqueConverterData) {
+        let data = VehicleData::reference().torque_converter;
+        (TorqueConverter::new(&data).unwrap(), data)
+    }
+
+    #[test]
+    fn tables_hold_their_points() {
+        let (tc, data) = reference();
+        for (i, &sr) in data.speed_ratio.iter().enumerate() {
+            assert_eq!(tc.torque_ratio(sr), data.torque_ratio[i]);
+            assert_eq!(
+                tc.capacity_factor_nm_per_rpm2(sr),
+                data.capacity_factor_nm_per_rpm2[i]
+            );
+        }
+        // Between points: linear.
+        assert!((tc.torque_ratio(0.25) - 0.5 * (2.232 + 1.5462)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn stall_torques_follow_k_times_rpm_squared_and_tr() {
+        let (tc, _) = reference();
+        let pump = rpm_to_rad_per_s(2000.0);
+        let t = tc.torques(pump, 0.0);
+        let expected_pump = 7.2558e-05 * 2000.0 * 2000.0;
+        assert!((t.pump_torque_nm - expected_pump).abs() < 1e-9);
+        assert!((t.turbine_torque_nm - 2.232 * expected_pump).abs() < 1e-9);
+        // SR = 0.8 at 3000 rpm.
+        let t = tc.torques(rpm_to_rad_per_s(3000.0), rpm_to_rad_per_s(2400.0));
+        let expected_pump = 5.1331e-05 * 9.0e6;
+        assert!((t.pump_torque_nm - expected_pump).abs() < 1e-6);
+        assert!((t.turbine_torque_nm - 1.1528 * expected_pump).abs() < 1e-6);
+    }
+
+    #[test]
+    fn overrun_mirrors_the_table_with_the_turbine_speed() {
+        let (tc, _) = reference();
+        // Turbine at 2000 rpm, pump at 1600 rpm: inverse ratio 0.8.
+        let t = tc.torques(rpm_to_rad_per_s(1600.0), rpm_to_rad_per_s(2000.0));
+        let expected = -5.1331e-05 * 2000.0 * 2000.0;
+        assert!((t.pump_torque_nm - expected).abs() < 1e-6);
+        assert_eq!(t.turbine_torque_nm, t.pump_torque_nm);
+    }
+
+    #[test]
+    fn torque_is_continuous_and_smooth_through_coupling() {
+        let (tc, _) = reference();
+        let pump = rpm_to_rad_per_s(2000.0);
+        let at = |sr: f64| tc.torques(pump, sr * pump).pump_torque_nm;
+        assert_eq!(at(1.0), 0.0);
+        let eps = 1e-4;
+        let below = at(1.0 - eps);
+        let above = at(1.0 + eps);
+        assert!(below > 0.0 && above < 0.0);
+        // Slopes on both sides agree to first order (K linear near SR = 1).
+        let slope_below = (at(1.0) - below) / eps;
+        let slope_above = (above - at(1.0)) / eps;
+        assert!(
+            ((slope_above - slope_below) / slope_below).abs() < 1e-3,
+            "{slope_below} {slope_above}"
+        );
+    }
+
+    #[test]
+    fn pump_at_rest_is_handled() {
+        let (tc, _) = reference();
+        let t = tc.torques(0.0, 0.0);
+        assert_eq!((t.pump_torque_nm, t.turbine_torque_nm), (0.0, 0.0));
+        // The wheels turn a stopped engine: full overrun capacity at inverse ratio 0.
+        let t = tc.torques(0.0, rpm_to_rad_per_s(1000.0));
+        assert!((t.pump_torque_nm + 7.2558e-05 * 1.0e6).abs() < 1e-9);
+        assert_eq!(TorqueConverter::speed_ratio(0.0, 10.0), 0.0);
+        // A turbine turning backwards is stalled for the tables.
+        let pump = rpm_to_rad_per_s(1000.0);
+        assert_eq!(tc.torques(pump, -5.0), tc.torques(pump, 0.0));
+    }
+
+    #[test]
+    fn converter_never_creates_power() {
+        let (tc, _) = reference();
+        let pump = rpm_to_rad_per_s(2500.0);
+        for k in 0..=300 {
+            let turbine = pump * k as f64 / 200.0;
+            let t = tc.torques(pump, turbine);
+            let loss = TorqueConverter::loss_power_w(&t, pump, turbine);
+            assert!(loss >= -1e-9, "SR {}: loss {loss}", k as f64 / 200.0);
+        }
+    }
+}

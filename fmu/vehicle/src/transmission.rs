@@ -1,0 +1,88 @@
+//! The automatic transmission: fixed ratios, one efficiency. Gear 0 is neutral (nothing
+//! transmitted); gears 1..n use the ratios. A gear change is an instantaneous change of ratio:
+//! the torque converter in front of the gearbox takes up the speed mismatch.
+
+use crate::data::{DataError, TransmissionData};
+use crate::gearing::Gearing;
+
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Transmission {
+    gear_ratios: Vec<f64>,
+    efficiency: f64,
+}
+
+impl Transmission {
+    pub fn new(data: &TransmissionData) -> Result<Transmission, DataError> {
+        data.validate()?;
+        Ok(Transmission {
+            gear_ratios: data.gear_ratios.clone(),
+            efficiency: data.efficiency,
+        })
+    }
+
+    /// Number of forward gears.
+    pub fn gear_count(&self) -> usize {
+        self.gear_ratios.len()
+    }
+
+    pub fn efficiency(&self) -> f64 {
+        self.efficiency
+    }
+
+    /// The gear pair engaged in `gear`: `None` in neutral (0) and for a gear the box does not
+    /// have.
+    #[inline]
+    pub fn gearing(&self, gear: usize) -> Option<Gearing> {
+        let ratio = *self.gear_ratios.get(gear.checked_sub(1)?)?;
+        Some(Gearing {
+            ratio,
+            efficiency: self.efficiency,
+        })
+    }
+
+    /// Output torque in `gear` for an input torque at an input speed; zero in neutral.
+    #[inline]
+    pub fn output_torque(&self, gear: usize, input_torque_nm: f64, input_speed_rad_s: f64) -> f64 {
+        self.gearing(gear)
+            .map_or(0.0, |g| g.output_torque(input_torque_nm, input_speed_rad_s))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::VehicleData;
+
+    fn reference() -> Transmission {
+        Transmission::new(&VehicleData::reference().transmission).unwrap()
+    }
+
+    #[test]
+    fn neutral_transmits_nothing_and_gears_use_their_ratios() {
+        let t = reference();
+        assert_eq!(t.gear_count(), 4);
+        assert_eq!(t.gearing(0), None);
+        assert_eq!(t.gearing(5), None);
+        assert_eq!(t.output_torque(0, 150.0, 200.0), 0.0);
+        assert_eq!(t.gearing(1).unwrap().ratio, 3.06);
+        assert_eq!(t.gearing(4).unwrap().ratio, 0.7);
+    }
+
+    #[test]
+    fn driving_loses_ten_percent_of_the_input_power() {
+        let t = reference();
+        let g = t.gearing(2).unwrap();
+        let (torque, speed) = (120.0, 250.0);
+        let out_power = t.output_torque(2, torque, speed) * g.output_speed(speed);
+        assert!((out_power - 0.9 * torque * speed).abs() < 1e-9);
+    }
+
+    #[test]
+    fn driven_input_receives_ninety_percent_of_the_output_power() {
+        let t = reference();
+        let g = t.gearing(3).unwrap();
+        let (torque, speed) = (-40.0, 250.0);
+        let out_power = t.output_torque(3, torque, speed) * g.output_speed(speed);
+        assert!((torque * speed - 0.9 * out_power).abs() < 1e-9);
+    }
+}

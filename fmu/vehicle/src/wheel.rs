@@ -1,0 +1,221 @@
+//! The wheels: radius, service brakes, tyre-road friction, and the force balance at the
+//! contact patch.
+//!
+//! - The drive force (driveline torque / radius) and the brake force together are limited to the
+//!   grip `mu M g cos(a)`: drive force beyond the grip is lost in tyre slip, and the brakes
+//!   cannot take more than the grip left after the drive force.
+//! - The brake torque command is limited to `0..max_brake_torque_nm`.
+//! - Brakes and rolling resistance are friction: while the car moves they act against the
+//!   motion with their full (kinetic) value; at standstill they are static reactions. If the
+//!   force pushing the car (drive minus aerodynamic and grade forces) is within the brake and
+//!   rolling capacity, the car is held: the reaction equals the push exactly, the net force is
+//!   zero and nothing is dissipated (no power at zero speed). Otherwise the car breaks away in
+//!   the direction of the push, with kinetic friction against it. So a braked car never creeps
+//!   or rolls back; that the speed does not cross zero within a step because of the brakes is
+//!   the integrator's part (it stops at zero and asks this balance again).
+
+use crate::body::RoadConditions;
+use crate::data::{DataError, WheelData};
+
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Wheel {
+    pub radius_m: f64,
+    pub tire_road_friction: f64,
+    pub max_brake_torque_nm: f64,
+}
+
+/// Longitudinal forces on the car (positive forward).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelForces {
+    /// Drive force at the contact patch, after the grip limit.
+    pub tractive_force_n: f64,
+    /// Drive force beyond the grip, lost in tyre slip (same sign as the drive force).
+    pub slip_force_n: f64,
+    /// Service-brake force on the car, against the motion (or the push at standstill).
+    pub brake_force_n: f64,
+    /// Rolling resistance on the car, against the motion (or the push at standstill).
+    pub rolling_force_n: f64,
+    /// Aerodynamic force on the car (negative against a head wind or forward motion).
+    pub aero_force_n: f64,
+    /// Gravity along the road (negative uphill).
+    pub grade_force_n: f64,
+    /// Sum of the above less the slip: mass x acceleration.
+    pub net_force_n: f64,
+    /// True when the car stands still held by brakes and rolling resistance.
+    pub held: bool,
+}
+
+impl Wheel {
+    pub fn new(data: &WheelData) -> Result<Wheel, DataError> {
+        data.validate()?;
+        Ok(Wheel {
+            radius_m: data.radius_m,
+            tire_road_friction: data.tire_road_friction,
+            max_brake_torque_nm: data.max_brake_torque_nm,
+        })
+    }
+
+    /// Wheel speed for a vehicle speed (no slip in the speed: the slip limit acts on force).
+    #[inline]
+    pub fn speed_rad_s(&self, vehicle_speed_m_s: f64) -> f64 {
+        vehicle_speed_m_s / self.radius_m
+    }
+
+    /// The brake torque applied for a command: within `0..max_brake_torque_nm`.
+    #[inline]
+    pub fn brake_torque_nm(&self, command_nm: f64) -> f64 {
+        command_nm.clamp(0.0, self.max_brake_torque_nm)
+    }
+
+    /// The force balance at a vehicle speed for a driveline torque at the wheels and a brake
+    /// torque command.
+    #[inline]
+    pub fn forces(
+        &self,
+        speed_m_s: f64,
+        drive_torque_nm: f64,
+        brake_torque_command_nm: f64,
+        road: &RoadConditions,
+    ) -> WheelForces {
+        let grip = self.tire_road_friction * road.normal_force_n;
+        let drive = drive_torque_nm / self.radius_m;
+        let tractive = drive.clamp(-grip, grip);
+        let aero = -road.aero_force_n(speed_m_s);
+        let grade = -road.grade_force_n;
+        let push = tractive + aero + grade;
+        let direction = if speed_m_s != 0.0 {
+            speed_m_s.signum()
+        } else if push != 0.0 {
+            push.signum()
+        } else {
+            0.0
+        };
+        let brake_capacity = (self.brake_torque_nm(brake_torque_command_nm) / self.radius_m)
+            .min(grip + direction * tractive)
+            .max(0.0);
+        let held = speed_m_s == 0.0 && push.abs() <= brake_capacity + road.rolling_force_n;
+        let (brake, rolling) = if held {
+            let rolling = -push.clamp(-road.rolling_force_n, road.rolling_force_n);
+            (-(push + rolling), rolling)
+        } else {
+            (
+                -direction * brake_capacity,
+                -direction * road.rolling_force_n,
+            )
+        };
+        WheelForces {
+            tractive_force_n: tractive,
+            slip_force_n: drive - tractive,
+            brake_force_n: brake,
+            rolling_force_n: rolling,
+            aero_force_n: aero,
+            grade_force_n: grade,
+            net_force_n: if held { 0.0 } else { push + brake + rolling },
+            held,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::Body;
+    use crate::data::VehicleData;
+
+    fn reference() -> (Wheel, Body) {
+        let car = VehicleData::reference();
+        (
+            Wheel::new(&car.wheel).unwrap(),
+            Body::new(&car.body).unwrap(),
+        )
+    }
+
+    const WEIGHT: f64 = 1500.0 * 9.81;
+
+    #[test]
+    fn brake_command_is_limited_to_the_capacity() {
+        let (wheel, _) = reference();
+        assert_eq!(wheel.brake_torque_nm(9000.0), 5150.0);
+        assert_eq!(wheel.brake_torque_nm(-10.0), 0.0);
+        assert_eq!(wheel.brake_torque_nm(1000.0), 1000.0);
+        assert!((wheel.speed_rad_s(7.0) - 20.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn brakes_hold_the_car_with_exactly_the_reaction() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.0, 0.0);
+        // 1000 N.m drive against 2000 N.m brake at rest: held, nothing moves.
+        let f = wheel.forces(0.0, 1000.0, 2000.0, &road);
+        assert!(f.held);
+        assert_eq!(f.net_force_n, 0.0);
+        let reaction = f.brake_force_n + f.rolling_force_n;
+        assert!((reaction + 1000.0 / 0.35).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_braked_car_on_a_hill_does_not_roll_back() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.2, 0.0);
+        let f = wheel.forces(0.0, 0.0, 3000.0, &road);
+        assert!(f.held, "{f:?}");
+        // Without brakes it rolls back, rolling resistance against the motion.
+        let f = wheel.forces(0.0, 0.0, 0.0, &road);
+        assert!(!f.held);
+        let expected = -road.grade_force_n + road.rolling_force_n;
+        assert!((f.net_force_n - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn rolling_resistance_alone_holds_a_gentle_push() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.0, 0.0);
+        let push_torque = 0.5 * 0.015 * WEIGHT * 0.35;
+        let f = wheel.forces(0.0, push_torque, 0.0, &road);
+        assert!(f.held);
+        assert!((f.rolling_force_n + push_torque / 0.35).abs() < 1e-9);
+        assert_eq!(f.brake_force_n, 0.0);
+    }
+
+    #[test]
+    fn breaking_away_uses_kinetic_friction_against_the_push() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.0, 0.0);
+        let f = wheel.forces(0.0, 3000.0, 700.0, &road);
+        assert!(!f.held);
+        let expected = 3000.0 / 0.35 - 700.0 / 0.35 - 0.015 * WEIGHT;
+        assert!((f.net_force_n - expected).abs() < 1e-9);
+    }
+
+    #[test]
+    fn moving_brakes_act_against_the_motion() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.0, 0.0);
+        let f = wheel.forces(10.0, 0.0, 1750.0, &road);
+        assert!((f.brake_force_n + 5000.0).abs() < 1e-9);
+        let aero = 0.5 * 1.225 * 2.0 * 0.33 * 100.0;
+        assert!((f.net_force_n - (-5000.0 - 0.015 * WEIGHT - aero)).abs() < 1e-9);
+        let f = wheel.forces(-1.0, 0.0, 1750.0, &road);
+        assert!(f.brake_force_n > 0.0 && f.rolling_force_n > 0.0);
+    }
+
+    #[test]
+    fn total_wheel_force_is_limited_by_the_grip() {
+        let (wheel, body) = reference();
+        let road = body.road_conditions(0.0, 0.0);
+        let grip = WEIGHT;
+        let f = wheel.forces(5.0, 2.0 * grip * 0.35, 0.0, &road);
+        assert!((f.tractive_force_n - grip).abs() < 1e-9);
+        assert!((f.slip_force_n - grip).abs() < 1e-9);
+        // Full brake plus engine braking: the total stays within the grip.
+        let f = wheel.forces(5.0, -0.2 * grip * 0.35, 5150.0, &road);
+        assert!((f.tractive_force_n + f.brake_force_n + grip).abs() < 1e-9);
+        // On ice (mu = 0.1) the brakes lock at a tenth of g.
+        let ice = Wheel {
+            tire_road_friction: 0.1,
+            ..wheel
+        };
+        let f = ice.forces(5.0, 0.0, 5150.0, &road);
+        assert!((f.brake_force_n + 0.1 * grip).abs() < 1e-9);
+    }
+}
