@@ -6,4 +6,5 @@ pub mod cli;
 pub mod cosim;
 pub mod cycle;
 pub mod fmi;
+pub mod plots;
 pub mod recording;
