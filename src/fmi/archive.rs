@@ -1,0 +1,720 @@
+//! Safe unpacking of `.fmu` archives (zip files) into a temporary folder.
+//!
+//! An FMU from elsewhere is untrusted input. Before anything is written, every entry is checked:
+//! its path must stay inside the unpack folder (no `..`, no absolute path, no drive letter, no
+//! backslash), it must be a plain file or folder (no symbolic link, device or pipe), not
+//! encrypted, and not listed twice; the archive may hold at most [`Limits::max_entries`] entries
+//! and declare at most [`Limits::max_total_bytes`] uncompressed bytes. While extracting, the
+//! bytes actually produced are counted, so an entry whose header understates its size (a zip
+//! bomb) is stopped one byte past what it declared.
+
+use std::collections::HashSet;
+use std::fs::{self, File};
+use std::io::{self, BufReader, Cursor, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+
+use tempfile::TempDir;
+use zip::ZipArchive;
+
+use crate::fmi::ImportError;
+
+/// Bounds on what an archive may unpack to.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Entries (files and folders) in the archive.
+    pub max_entries: usize,
+    /// Sum of the uncompressed sizes of all entries, in bytes.
+    pub max_total_bytes: u64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_entries: 10_000,
+            max_total_bytes: 1 << 30,
+        }
+    }
+}
+
+/// The files of an FMU on disk: its root holds `modelDescription.xml`, `binaries/`, `resources/`.
+#[derive(Debug)]
+pub enum Unpacked {
+    /// Unpacked from an archive into a temporary folder, removed when this is dropped.
+    Temporary(TempDir),
+    /// A folder that already holds the unpacked FMU; used in place, never modified.
+    Folder(PathBuf),
+}
+
+impl Unpacked {
+    /// An already unpacked FMU folder (no copy is made).
+    pub fn folder(path: &Path) -> Result<Unpacked, ImportError> {
+        let error = |problem: String| ImportError::Archive {
+            archive: path.display().to_string(),
+            entry: None,
+            problem,
+        };
+        let root = path
+            .canonicalize()
+            .map_err(|e| error(format!("cannot be opened: {e}")))?;
+        if !root.is_dir() {
+            return Err(error("is not a folder".into()));
+        }
+        Ok(Unpacked::Folder(root))
+    }
+
+    /// The absolute path of the FMU's root folder.
+    pub fn root(&self) -> &Path {
+        match self {
+            Unpacked::Temporary(dir) => dir.path(),
+            Unpacked::Folder(path) => path,
+        }
+    }
+}
+
+/// Unpack the `.fmu` at `archive` into a new temporary folder.
+pub fn unpack_file(archive: &Path, limits: &Limits) -> Result<Unpacked, ImportError> {
+    let label = archive.display().to_string();
+    let file =
+        File::open(archive).map_err(|e| refuse(&label, None, format!("cannot be opened: {e}")))?;
+    unpack_reader(&label, BufReader::new(file), limits, &std::env::temp_dir())
+}
+
+/// Unpack an archive held in memory (an FMU embedded in the executable); `label` names it in
+/// errors.
+pub fn unpack_bytes(label: &str, bytes: &[u8], limits: &Limits) -> Result<Unpacked, ImportError> {
+    unpack_reader(label, Cursor::new(bytes), limits, &std::env::temp_dir())
+}
+
+/// Unpack an archive into a new temporary folder created inside `parent`. Nothing is written
+/// unless every entry passes the checks; on any error the temporary folder is removed.
+pub fn unpack_reader<R: Read + Seek>(
+    label: &str,
+    mut reader: R,
+    limits: &Limits,
+    parent: &Path,
+) -> Result<Unpacked, ImportError> {
+    // The zip crate keeps only one of several entries with the same name, so duplicates (and the
+    // entry count, before the crate parses every header) are checked on the raw directory.
+    check_central_directory(&mut reader, limits)
+        .map_err(|(entry, problem)| refuse(label, entry, problem))?;
+    let mut zip = ZipArchive::new(reader)
+        .map_err(|e| refuse(label, None, format!("is not a readable zip archive: {e}")))?;
+    let plan = plan_entries(&mut zip, limits)
+        .map_err(|(entry, problem)| refuse(label, Some(entry), problem))?;
+
+    let dir = tempfile::Builder::new()
+        .prefix("vehsim-fmu-")
+        .tempdir_in(parent)
+        .map_err(|e| {
+            refuse(
+                label,
+                None,
+                format!(
+                    "cannot create a temporary folder in {}: {e}",
+                    parent.display()
+                ),
+            )
+        })?;
+    for entry in &plan {
+        extract(&mut zip, entry, dir.path())
+            .map_err(|problem| refuse(label, Some(entry.name.clone()), problem))?;
+    }
+    Ok(Unpacked::Temporary(dir))
+}
+
+fn refuse(archive: &str, entry: Option<String>, problem: String) -> ImportError {
+    ImportError::Archive {
+        archive: archive.to_owned(),
+        entry,
+        problem,
+    }
+}
+
+/// One entry that passed the checks, and where it goes.
+struct PlannedEntry {
+    index: usize,
+    name: String,
+    relative_path: PathBuf,
+    is_dir: bool,
+    declared_bytes: u64,
+}
+
+const MODE_TYPE_MASK: u32 = 0o170_000;
+const MODE_REGULAR: u32 = 0o100_000;
+const MODE_DIRECTORY: u32 = 0o040_000;
+const MODE_SYMLINK: u32 = 0o120_000;
+
+/// Check every entry's metadata (nothing is decompressed) and return what to extract.
+fn plan_entries<R: Read + Seek>(
+    zip: &mut ZipArchive<R>,
+    limits: &Limits,
+) -> Result<Vec<PlannedEntry>, (String, String)> {
+    let mut plan = Vec::with_capacity(zip.len());
+    let mut seen = HashSet::new();
+    let mut declared_total: u64 = 0;
+    for index in 0..zip.len() {
+        let entry = zip
+            .by_index_raw(index)
+            .map_err(|e| (format!("#{index}"), format!("cannot be read: {e}")))?;
+        let name = entry.name().to_owned();
+        let problem = |p: String| (name.clone(), p);
+        let relative_path = safe_relative_path(&name).map_err(|p| problem(p.into()))?;
+        let mode_type = entry.unix_mode().map(|mode| mode & MODE_TYPE_MASK);
+        match mode_type {
+            None | Some(0) | Some(MODE_REGULAR) | Some(MODE_DIRECTORY) => {}
+            Some(MODE_SYMLINK) => {
+                return Err(problem("is a symbolic link; links are refused".into()));
+            }
+            Some(_) => return Err(problem("is a device, pipe or socket, not a file".into())),
+        }
+        if entry.encrypted() {
+            return Err(problem("is encrypted".into()));
+        }
+        if !seen.insert(relative_path.clone()) {
+            return Err(problem(format!(
+                "is listed twice (as {})",
+                relative_path.display()
+            )));
+        }
+        let declared_bytes = entry.size();
+        declared_total = declared_total.saturating_add(declared_bytes);
+        if declared_total > limits.max_total_bytes {
+            return Err(problem(format!(
+                "declares {declared_bytes} bytes, which brings the archive above its limit of {} uncompressed bytes",
+                limits.max_total_bytes
+            )));
+        }
+        plan.push(PlannedEntry {
+            index,
+            is_dir: name.ends_with('/') || mode_type == Some(MODE_DIRECTORY),
+            name,
+            relative_path,
+            declared_bytes,
+        });
+    }
+    Ok(plan)
+}
+
+/// The entry's path relative to the unpack folder, or why it is refused. `.` and empty
+/// components are dropped, so `a//./b` and `a/b` are the same entry.
+fn safe_relative_path(name: &str) -> Result<PathBuf, &'static str> {
+    if name.contains('\\') {
+        return Err("contains a backslash, which some tools read as a path separator; refused");
+    }
+    if name.contains('\0') {
+        return Err("contains a NUL character");
+    }
+    if name.starts_with('/') {
+        return Err("is an absolute path; entries must stay inside the FMU");
+    }
+    let mut path = PathBuf::new();
+    for component in name.split('/') {
+        match component {
+            "" | "." => {}
+            ".." => return Err("has a `..` component that would escape the unpack folder"),
+            _ if path.as_os_str().is_empty() && is_drive_prefix(component) => {
+                return Err("starts with a drive letter; entries must stay inside the FMU");
+            }
+            _ => path.push(component),
+        }
+    }
+    if path.as_os_str().is_empty() {
+        return Err("has an empty path");
+    }
+    Ok(path)
+}
+
+fn is_drive_prefix(component: &str) -> bool {
+    let bytes = component.as_bytes();
+    bytes.len() >= 2 && bytes[0].is_ascii_alphabetic() && bytes[1] == b':'
+}
+
+/// Write one checked entry below `root`, refusing data beyond what its header declares.
+fn extract<R: Read + Seek>(
+    zip: &mut ZipArchive<R>,
+    entry: &PlannedEntry,
+    root: &Path,
+) -> Result<(), String> {
+    let target = root.join(&entry.relative_path);
+    if entry.is_dir {
+        return fs::create_dir_all(&target)
+            .map_err(|e| format!("cannot create {}: {e}", target.display()));
+    }
+    if let Some(folder) = target.parent() {
+        fs::create_dir_all(folder)
+            .map_err(|e| format!("cannot create {}: {e}", folder.display()))?;
+    }
+    // create_new never follows or overwrites anything already there.
+    let mut out = File::options()
+        .write(true)
+        .create_new(true)
+        .open(&target)
+        .map_err(|e| format!("cannot create {}: {e}", target.display()))?;
+    let data = zip
+        .by_index(entry.index)
+        .map_err(|e| format!("cannot be decompressed: {e}"))?;
+    let mut limited = data.take(entry.declared_bytes.saturating_add(1));
+    let written =
+        io::copy(&mut limited, &mut out).map_err(|e| format!("cannot be extracted: {e}"))?;
+    if written > entry.declared_bytes {
+        return Err(format!(
+            "holds more data than the {} bytes its header declares (a zip bomb?); refused",
+            entry.declared_bytes
+        ));
+    }
+    if written < entry.declared_bytes {
+        return Err(format!(
+            "holds {written} bytes but its header declares {}; the archive is corrupt",
+            entry.declared_bytes
+        ));
+    }
+    Ok(())
+}
+
+const END_OF_CENTRAL_DIRECTORY: &[u8; 4] = b"PK\x05\x06";
+const ZIP64_END_LOCATOR: &[u8; 4] = b"PK\x06\x07";
+const ZIP64_END_OF_CENTRAL_DIRECTORY: &[u8; 4] = b"PK\x06\x06";
+const CENTRAL_FILE_HEADER: &[u8; 4] = b"PK\x01\x02";
+
+/// Walk the central directory's raw headers: refuse more than `max_entries` entries and any
+/// name listed twice. Errors are (entry, problem).
+fn check_central_directory<R: Read + Seek>(
+    reader: &mut R,
+    limits: &Limits,
+) -> Result<(), (Option<String>, String)> {
+    let io_problem = |e: io::Error| (None, format!("cannot be read: {e}"));
+    let (offset, entries) = central_directory_location(reader)?;
+    if entries > limits.max_entries as u64 {
+        return Err((
+            None,
+            format!(
+                "has {entries} entries, more than the limit of {}",
+                limits.max_entries
+            ),
+        ));
+    }
+    reader.seek(SeekFrom::Start(offset)).map_err(io_problem)?;
+    let mut names = HashSet::new();
+    let mut header = [0u8; 46];
+    for _ in 0..entries {
+        reader
+            .read_exact(&mut header)
+            .map_err(|_| (None, "has a truncated central directory".to_owned()))?;
+        if &header[0..4] != CENTRAL_FILE_HEADER {
+            return Err((None, "has a malformed central directory".to_owned()));
+        }
+        let name_length = u16_at(&header, 28) as usize;
+        let skipped = i64::from(u16_at(&header, 30)) + i64::from(u16_at(&header, 32));
+        let mut name = vec![0u8; name_length];
+        reader
+            .read_exact(&mut name)
+            .map_err(|_| (None, "has a truncated central directory".to_owned()))?;
+        reader
+            .seek(SeekFrom::Current(skipped))
+            .map_err(io_problem)?;
+        let name = String::from_utf8_lossy(&name).into_owned();
+        if !names.insert(name.clone()) {
+            return Err((Some(name), "is listed twice".to_owned()));
+        }
+    }
+    Ok(())
+}
+
+/// The central directory's offset and entry count, from the end records (zip64 when needed).
+fn central_directory_location<R: Read + Seek>(
+    reader: &mut R,
+) -> Result<(u64, u64), (Option<String>, String)> {
+    let io_problem = |e: io::Error| (None, format!("cannot be read: {e}"));
+    let not_zip = || {
+        (
+            None,
+            "is not a zip archive (no end-of-central-directory record)".to_owned(),
+        )
+    };
+    const RECORD_LENGTH: usize = 22;
+    let length = reader.seek(SeekFrom::End(0)).map_err(io_problem)?;
+    // The record is the last thing in the file, followed only by a comment of at most 64 KiB.
+    let tail_length = length.min((RECORD_LENGTH + 0xFFFF) as u64);
+    let mut tail = vec![0u8; tail_length as usize];
+    reader
+        .seek(SeekFrom::Start(length - tail_length))
+        .map_err(io_problem)?;
+    reader.read_exact(&mut tail).map_err(io_problem)?;
+    if tail.len() < RECORD_LENGTH {
+        return Err(not_zip());
+    }
+    let end = (0..=tail.len() - RECORD_LENGTH)
+        .rev()
+        .find(|&i| &tail[i..i + 4] == END_OF_CENTRAL_DIRECTORY)
+        .ok_or_else(not_zip)?;
+    let entries = u64::from(u16_at(&tail, end + 10));
+    let offset = u64::from(u32_at(&tail, end + 16));
+    if entries != 0xFFFF && offset != 0xFFFF_FFFF {
+        return Ok((offset, entries));
+    }
+    // Zip64: a locator right before the record points at the 64-bit end record.
+    let malformed = || (None, "has a malformed zip64 end record".to_owned());
+    let locator = end.checked_sub(20).ok_or_else(malformed)?;
+    if &tail[locator..locator + 4] != ZIP64_END_LOCATOR {
+        return Err(malformed());
+    }
+    let record_offset = u64_at(&tail, locator + 8);
+    let mut record = [0u8; 56];
+    reader
+        .seek(SeekFrom::Start(record_offset))
+        .map_err(io_problem)?;
+    reader.read_exact(&mut record).map_err(|_| malformed())?;
+    if &record[0..4] != ZIP64_END_OF_CENTRAL_DIRECTORY {
+        return Err(malformed());
+    }
+    Ok((u64_at(&record, 48), u64_at(&record, 32)))
+}
+
+fn u16_at(bytes: &[u8], at: usize) -> u16 {
+    u16::from_le_bytes([bytes[at], bytes[at + 1]])
+}
+
+fn u32_at(bytes: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    let mut word = [0u8; 8];
+    word.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(word)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Write;
+
+    use zip::write::SimpleFileOptions;
+    use zip::{CompressionMethod, ZipWriter};
+
+    use super::*;
+
+    /// A zip of `(name, contents)` files, deflated.
+    fn zip_of(files: &[(&str, &[u8])]) -> Vec<u8> {
+        let mut writer = ZipWriter::new(Cursor::new(Vec::new()));
+        let options = SimpleFileOptions::default().compression_method(CompressionMethod::Deflated);
+        for (name, contents) in files {
+            writer.start_file(*name, options).unwrap();
+            writer.write_all(contents).unwrap();
+        }
+        writer.finish().unwrap().into_inner()
+    }
+
+    /// Overwrite the little-endian u32 at `local_offset` of the local header and at
+    /// `central_offset` of the central header of the entry called `name` (`None`: leave that
+    /// header alone).
+    fn patch_u32(
+        archive: &mut [u8],
+        name: &str,
+        local_offset: Option<usize>,
+        central_offset: Option<usize>,
+        value: u32,
+    ) {
+        let mut patched = 0;
+        for at in 0..archive.len().saturating_sub(46) {
+            let (name_length_at, name_at, field) = match &archive[at..at + 4] {
+                b"PK\x03\x04" => (26, 30, local_offset),
+                b"PK\x01\x02" => (28, 46, central_offset),
+                _ => continue,
+            };
+            let name_length = u16_at(archive, at + name_length_at) as usize;
+            if let Some(field) = field
+                && &archive[at + name_at..at + name_at + name_length] == name.as_bytes()
+            {
+                archive[at + field..at + field + 4].copy_from_slice(&value.to_le_bytes());
+                patched += 1;
+            }
+        }
+        let expected = usize::from(local_offset.is_some()) + usize::from(central_offset.is_some());
+        assert_eq!(patched, expected, "entry {name} not found in its headers");
+    }
+
+    /// Patch the uncompressed size the headers of `name` declare.
+    fn declare_size(archive: &mut [u8], name: &str, size: u32) {
+        patch_u32(archive, name, Some(22), Some(24), size);
+    }
+
+    /// Unpack into a fresh sandbox; return the result and the sandbox (to inspect afterwards).
+    fn unpack_in_sandbox(
+        archive: &[u8],
+        limits: &Limits,
+    ) -> (Result<Unpacked, ImportError>, TempDir) {
+        let sandbox = TempDir::new().unwrap();
+        let parent = sandbox.path().join("unpack");
+        fs::create_dir(&parent).unwrap();
+        let result = unpack_reader("crafted.fmu", Cursor::new(archive), limits, &parent);
+        (result, sandbox)
+    }
+
+    /// Every path below `root`, relative to it.
+    fn all_paths(root: &Path) -> Vec<PathBuf> {
+        let mut found = Vec::new();
+        let mut pending = vec![root.to_path_buf()];
+        while let Some(folder) = pending.pop() {
+            for entry in fs::read_dir(&folder).unwrap() {
+                let path = entry.unwrap().path();
+                found.push(path.strip_prefix(root).unwrap().to_path_buf());
+                if path.is_dir() {
+                    pending.push(path);
+                }
+            }
+        }
+        found.sort();
+        found
+    }
+
+    /// Unpacking is refused with a message naming the archive, `entry` and `problem`, and
+    /// nothing at all is left in the sandbox (the temporary folder is gone too).
+    fn assert_refused(archive: &[u8], limits: &Limits, entry: Option<&str>, problem: &str) {
+        let (result, sandbox) = unpack_in_sandbox(archive, limits);
+        let text = match result {
+            Ok(unpacked) => panic!(
+                "unpacked to {:?}, expected refusal ({problem})",
+                all_paths(unpacked.root())
+            ),
+            Err(e) => e.to_string(),
+        };
+        assert!(text.starts_with("crafted.fmu: "), "{text}");
+        if let Some(entry) = entry {
+            assert!(text.contains(&format!("entry `{entry}`")), "{text}");
+        }
+        assert!(text.contains(problem), "{text}");
+        assert_eq!(
+            all_paths(sandbox.path()),
+            [PathBuf::from("unpack")],
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn plain_archive_unpacks_with_folders() {
+        let archive = zip_of(&[
+            ("modelDescription.xml", b"<fmiModelDescription/>"),
+            ("binaries/linux64/m.so", b"\x7fELF"),
+            ("resources/./data//table.csv", b"a,b\n1,2\n"),
+        ]);
+        let (result, _sandbox) = unpack_in_sandbox(&archive, &Limits::default());
+        let unpacked = result.unwrap();
+        let root = unpacked.root();
+        assert_eq!(
+            fs::read(root.join("binaries/linux64/m.so")).unwrap(),
+            b"\x7fELF"
+        );
+        assert_eq!(
+            fs::read(root.join("resources/data/table.csv")).unwrap(),
+            b"a,b\n1,2\n"
+        );
+        assert_eq!(all_paths(root).len(), 7);
+        // The folder goes away with the value.
+        let root = root.to_path_buf();
+        drop(unpacked);
+        assert!(!root.exists());
+    }
+
+    #[test]
+    fn path_escapes_are_refused() {
+        for (name, problem) in [
+            ("../evil", "`..` component"),
+            ("resources/../../evil", "`..` component"),
+            ("/etc/x", "absolute path"),
+            ("C:/x", "drive letter"),
+            ("c:x", "drive letter"),
+            ("..\\evil", "backslash"),
+            ("resources\\..\\..\\evil", "backslash"),
+            ("./", "empty path"),
+        ] {
+            let archive = zip_of(&[("modelDescription.xml", b"x"), (name, b"evil")]);
+            assert_refused(&archive, &Limits::default(), Some(name), problem);
+        }
+    }
+
+    #[test]
+    fn symbolic_links_are_refused() {
+        let mut writer = ZipWriter::new(Cursor::new(Vec::new()));
+        writer
+            .start_file("modelDescription.xml", SimpleFileOptions::default())
+            .unwrap();
+        writer
+            .add_symlink(
+                "resources/passwd",
+                "/etc/passwd",
+                SimpleFileOptions::default(),
+            )
+            .unwrap();
+        let archive = writer.finish().unwrap().into_inner();
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/passwd"),
+            "symbolic link",
+        );
+    }
+
+    #[test]
+    fn special_files_are_refused() {
+        // The writer keeps only permission bits: set the file type in the external attributes.
+        let mut archive = zip_of(&[("resources/pipe", b"")]);
+        patch_u32(
+            &mut archive,
+            "resources/pipe",
+            None,
+            Some(38),
+            0o010_644 << 16,
+        );
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/pipe"),
+            "device, pipe or socket",
+        );
+    }
+
+    #[test]
+    fn entry_larger_than_declared_is_stopped() {
+        // 16 MiB of zeros deflate to a few KiB; the header then claims 1000 bytes.
+        let big = vec![0u8; 16 << 20];
+        let mut archive = zip_of(&[("modelDescription.xml", b"x"), ("resources/bomb.bin", &big)]);
+        declare_size(&mut archive, "resources/bomb.bin", 1000);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/bomb.bin"),
+            "more data than the 1000 bytes",
+        );
+    }
+
+    #[test]
+    fn entry_smaller_than_declared_is_refused() {
+        let mut archive = zip_of(&[("resources/short.bin", &[7u8; 100])]);
+        declare_size(&mut archive, "resources/short.bin", 150);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/short.bin"),
+            "holds 100 bytes but its header declares 150",
+        );
+    }
+
+    #[test]
+    fn huge_declared_size_is_refused_before_extracting() {
+        let mut archive = zip_of(&[
+            ("modelDescription.xml", b"x"),
+            ("resources/huge.bin", b"tiny"),
+        ]);
+        declare_size(&mut archive, "resources/huge.bin", 0xF000_0000);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/huge.bin"),
+            &format!("declares {} bytes", 0xF000_0000u32),
+        );
+    }
+
+    #[test]
+    fn total_size_limit_counts_all_entries() {
+        let archive = zip_of(&[("a.bin", &[1u8; 60]), ("b.bin", &[2u8; 60])]);
+        let limits = Limits {
+            max_total_bytes: 100,
+            ..Limits::default()
+        };
+        assert_refused(
+            &archive,
+            &limits,
+            Some("b.bin"),
+            "above its limit of 100 uncompressed bytes",
+        );
+        let limits = Limits {
+            max_total_bytes: 120,
+            ..Limits::default()
+        };
+        assert!(unpack_in_sandbox(&archive, &limits).0.is_ok());
+    }
+
+    #[test]
+    fn too_many_entries_are_refused() {
+        let names: Vec<String> = (0..=10_000).map(|i| format!("resources/{i}")).collect();
+        let files: Vec<(&str, &[u8])> = names.iter().map(|n| (n.as_str(), &b""[..])).collect();
+        let archive = zip_of(&files);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            None,
+            "has 10001 entries, more than the limit of 10000",
+        );
+        let limits = Limits {
+            max_entries: 3,
+            ..Limits::default()
+        };
+        assert_refused(
+            &zip_of(&files[..4]),
+            &limits,
+            None,
+            "has 4 entries, more than the limit of 3",
+        );
+        assert!(unpack_in_sandbox(&zip_of(&files[..3]), &limits).0.is_ok());
+    }
+
+    #[test]
+    fn duplicate_entries_are_refused() {
+        // The writer refuses duplicate names, so rename the second entry in place.
+        let mut archive = zip_of(&[
+            ("modelDescription.xml", b"first"),
+            ("modelDescriptioX.xml", b"second"),
+        ]);
+        let mut renamed = 0;
+        for at in 0..archive.len() - 20 {
+            if &archive[at..at + 20] == b"modelDescriptioX.xml" {
+                archive[at + 15] = b'n';
+                renamed += 1;
+            }
+        }
+        assert_eq!(renamed, 2);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("modelDescription.xml"),
+            "is listed twice",
+        );
+        // Different spellings of one path are the same entry.
+        let archive = zip_of(&[("resources/a.txt", b"1"), ("resources/./a.txt", b"2")]);
+        assert_refused(
+            &archive,
+            &Limits::default(),
+            Some("resources/./a.txt"),
+            "is listed twice (as resources/a.txt)",
+        );
+    }
+
+    #[test]
+    fn not_a_zip_is_refused() {
+        assert_refused(
+            b"this is not an archive at all",
+            &Limits::default(),
+            None,
+            "is not a zip archive",
+        );
+        assert_refused(b"", &Limits::default(), None, "is not a zip archive");
+    }
+
+    #[test]
+    fn existing_folder_is_used_in_place() {
+        let folder = TempDir::new().unwrap();
+        fs::write(folder.path().join("modelDescription.xml"), "x").unwrap();
+        let unpacked = Unpacked::folder(folder.path()).unwrap();
+        assert_eq!(unpacked.root(), folder.path().canonicalize().unwrap());
+        drop(unpacked);
+        assert!(
+            folder.path().join("modelDescription.xml").exists(),
+            "a folder FMU must not be removed"
+        );
+        let error = Unpacked::folder(&folder.path().join("missing")).unwrap_err();
+        assert!(
+            error.to_string().contains("missing: cannot be opened"),
+            "{error}"
+        );
+    }
+}

@@ -1,0 +1,136 @@
+//! The callbacks handed to fmi2Instantiate, and where the FMU's log messages go.
+//!
+//! FMI 2's logger is C-variadic, so the function the FMU calls is the C shim
+//! `vehsim_fmi2_logger` (`logger.c`); it formats the message and calls
+//! [`vehsim_fmi2_log_message`] here with the finished text. `componentEnvironment` points at the
+//! instance's [`LogState`], boxed so its address is stable for the instance's life.
+
+use std::ffi::{CStr, c_char, c_int, c_void};
+use std::io::Write;
+use std::sync::Mutex;
+
+use crate::fmi::Status;
+
+/// `fmi2CallbackLogger`.
+pub(crate) type LoggerFn =
+    unsafe extern "C" fn(*mut c_void, *const c_char, c_int, *const c_char, *const c_char, ...);
+
+/// `fmi2CallbackFunctions`, laid out as the C struct.
+#[repr(C)]
+pub(crate) struct CallbackFunctions {
+    pub logger: LoggerFn,
+    pub allocate_memory: unsafe extern "C" fn(usize, usize) -> *mut c_void,
+    pub free_memory: unsafe extern "C" fn(*mut c_void),
+    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, c_int)>,
+    pub component_environment: *mut c_void,
+}
+
+unsafe extern "C" {
+    /// The C shim in logger.c.
+    fn vehsim_fmi2_logger(
+        environment: *mut c_void,
+        instance_name: *const c_char,
+        status: c_int,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
+    // The C allocator, as fmi2CallbackAllocateMemory (calloc semantics) wants it.
+    fn calloc(count: usize, size: usize) -> *mut c_void;
+    fn free(pointer: *mut c_void);
+}
+
+impl CallbackFunctions {
+    /// The callbacks for one instance; `state` must outlive the instance.
+    pub(crate) fn new(state: &LogState) -> CallbackFunctions {
+        CallbackFunctions {
+            logger: vehsim_fmi2_logger,
+            allocate_memory: calloc,
+            free_memory: free,
+            step_finished: None,
+            component_environment: state as *const LogState as *mut c_void,
+        }
+    }
+}
+
+/// Per-instance logging state, the FMU's `componentEnvironment`.
+pub(crate) struct LogState {
+    pub instance_name: String,
+    /// Print messages below Warning too (the instance was created with logging on).
+    pub verbose: bool,
+    /// The last message at Warning or worse, taken by the next error built for this instance.
+    /// A mutex because nothing stops an FMU from logging on a thread of its own.
+    last_problem: Mutex<String>,
+}
+
+impl LogState {
+    pub(crate) fn new(instance_name: &str, verbose: bool) -> LogState {
+        LogState {
+            instance_name: instance_name.to_owned(),
+            verbose,
+            last_problem: Mutex::new(String::new()),
+        }
+    }
+
+    /// The last message at Warning or worse since the previous take, or "" if none.
+    pub(crate) fn take_last_problem(&self) -> String {
+        let mut last = self
+            .last_problem
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        std::mem::take(&mut *last)
+    }
+
+    fn record(&self, status: Option<Status>, text: &str) {
+        let is_problem = !matches!(status, Some(Status::Ok));
+        if is_problem || self.verbose {
+            print_message(status, &self.instance_name, text);
+        }
+        if is_problem {
+            let mut last = self
+                .last_problem
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            last.clear();
+            last.push_str(text);
+        }
+    }
+}
+
+/// `[<status>] <instance>: <message>` on stderr. Never panics (eprintln! would, if stderr is
+/// closed, and a panic here aborts the process through the FMU's stack).
+pub(crate) fn print_message(status: Option<Status>, instance_name: &str, text: &str) {
+    let label = status.map_or_else(|| "unknown status".to_owned(), |s| s.to_string());
+    let _ = writeln!(std::io::stderr(), "[{label}] {instance_name}: {text}");
+}
+
+/// Called by the C shim with the formatted message.
+///
+/// # Safety
+/// `environment` is null or the `LogState` given to fmi2Instantiate; the strings are null or
+/// NUL-terminated.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn vehsim_fmi2_log_message(
+    environment: *mut c_void,
+    instance_name: *const c_char,
+    status: c_int,
+    _category: *const c_char,
+    text: *const c_char,
+) {
+    let text = unsafe { lossy(text) };
+    let status = Status::from_raw(status);
+    match unsafe { environment.cast::<LogState>().as_ref() } {
+        Some(state) => state.record(status, &text),
+        // An FMU that lost its environment pointer: still show what it says.
+        None => print_message(status, &unsafe { lossy(instance_name) }, &text),
+    }
+}
+
+unsafe fn lossy(text: *const c_char) -> String {
+    if text.is_null() {
+        return String::new();
+    }
+    unsafe { CStr::from_ptr(text) }
+        .to_string_lossy()
+        .into_owned()
+}
