@@ -5,7 +5,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
 
-use crate::variables::ModelInfo;
+use crate::variables::{ModelInfo, Start};
 
 /// Values of every variable, indexed by value reference (one slot per variable in each vector;
 /// only the slot of the variable's own kind is meaningful). Parameters and inputs are written by
@@ -19,6 +19,42 @@ pub struct Store {
     /// `assigned[vr]` is true once the importer has set that variable (so a model can tell an
     /// explicit parameter from a start value, e.g. to let it override a vehicle file).
     pub assigned: Vec<bool>,
+}
+
+impl Store {
+    /// One slot per variable in each vector, each variable's own slot holding its start value
+    /// (zero, false or empty where it has none), nothing assigned yet.
+    pub fn from_start_values(info: &ModelInfo) -> Store {
+        let count = info.variables.len();
+        let mut store = Store {
+            real: vec![0.0; count],
+            integer: vec![0; count],
+            boolean: vec![false; count],
+            string: vec![String::new(); count],
+            assigned: vec![false; count],
+        };
+        for (slot, variable) in info.variables.iter().enumerate() {
+            match variable.start {
+                Some(Start::Real(value)) => store.real[slot] = value,
+                Some(Start::Integer(value)) => store.integer[slot] = value,
+                Some(Start::Boolean(value)) => store.boolean[slot] = value,
+                Some(Start::String(value)) => store.string[slot] = value.to_owned(),
+                None => {}
+            }
+        }
+        store
+    }
+
+    /// Whether every vector has one slot per variable of `info` (a deserialized store from
+    /// another table would not).
+    pub fn fits(&self, info: &ModelInfo) -> bool {
+        let count = info.variables.len();
+        self.real.len() == count
+            && self.integer.len() == count
+            && self.boolean.len() == count
+            && self.string.len() == count
+            && self.assigned.len() == count
+    }
 }
 
 /// Severity of a message the model sends to the importer's logger.

@@ -96,8 +96,55 @@ impl Variable {
     }
 }
 
+/// The `initial` values the standard allows for a (causality, variability) combination, the
+/// default first (FMI 2.0, section 2.2.7, the tables of `causality`/`variability`/`initial`).
+/// `None`: the combination itself is not allowed. An empty list: the attribute must be left
+/// out (inputs and the independent variable).
+pub const fn allowed_initials(
+    causality: Causality,
+    variability: Variability,
+) -> Option<&'static [Initial]> {
+    use Causality as C;
+    use Initial::{Approx, Calculated, Exact};
+    use Variability as V;
+    match (causality, variability) {
+        (C::Parameter, V::Fixed | V::Tunable) => Some(&[Exact]),
+        (C::CalculatedParameter | C::Local, V::Fixed | V::Tunable) => Some(&[Calculated, Approx]),
+        (C::Output | C::Local, V::Constant) => Some(&[Exact]),
+        (C::Output | C::Local, V::Discrete | V::Continuous) => Some(&[Calculated, Exact, Approx]),
+        (C::Input, V::Discrete | V::Continuous) => Some(&[]),
+        (C::Independent, V::Continuous) => Some(&[]),
+        _ => None,
+    }
+}
+
+impl Variable {
+    /// `initial` as written, or the standard's default for the combination when left out;
+    /// `None` for inputs, the independent variable and illegal combinations.
+    pub const fn initial_or_default(&self) -> Option<Initial> {
+        if let Some(initial) = self.initial {
+            return Some(initial);
+        }
+        match allowed_initials(self.causality, self.variability) {
+            Some([default, ..]) => Some(*default),
+            _ => None,
+        }
+    }
+
+    /// Whether the standard requires a start value (and allows one): `initial` exact or
+    /// approx, and every input.
+    pub const fn needs_start(&self) -> bool {
+        matches!(self.causality, Causality::Input)
+            || matches!(
+                self.initial_or_default(),
+                Some(Initial::Exact | Initial::Approx)
+            )
+    }
+}
+
 /// SI base-unit exponents of a unit (FMI `BaseUnit`), plus factor and offset to SI.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// `BaseUnit::default()` is dimensionless with factor 1 and offset 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BaseUnit {
     pub kg: i32,
     pub m: i32,
@@ -109,6 +156,29 @@ pub struct BaseUnit {
     pub rad: i32,
     pub factor: f64,
     pub offset: f64,
+}
+
+impl BaseUnit {
+    /// Dimensionless, factor 1, offset 0; fill in exponents with struct update syntax:
+    /// `BaseUnit { m: 1, s: -1, ..BaseUnit::ONE }`.
+    pub const ONE: BaseUnit = BaseUnit {
+        kg: 0,
+        m: 0,
+        s: 0,
+        a: 0,
+        k: 0,
+        mol: 0,
+        cd: 0,
+        rad: 0,
+        factor: 1.0,
+        offset: 0.0,
+    };
+}
+
+impl Default for BaseUnit {
+    fn default() -> Self {
+        BaseUnit::ONE
+    }
 }
 
 /// A display unit: `display = factor * value + offset` (FMI 2.0 `DisplayUnit`).

@@ -1,0 +1,679 @@
+//! One FMU instance: the model, the variable store, the state of the state machine, the time,
+//! the logger. Every fmi2 function's logic is a method here, working on Rust slices and values;
+//! `export.rs` turns C pointers into those and reports the outcome.
+
+use std::any::Any;
+use std::ffi::CString;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::description::{causality_name, variability_name};
+use crate::logging::{Category, LOG_ALL, Logger};
+use crate::model::{Failure, Model, Store};
+use crate::state::State;
+use crate::sys::{
+    fmi2Boolean, fmi2Discard, fmi2DoStepStatus, fmi2Error, fmi2Fatal, fmi2LastSuccessfulTime,
+    fmi2OK, fmi2Status, fmi2StatusKind, fmi2Terminated,
+};
+use crate::variables::{Causality, Kind, Variability, Variable};
+
+/// Why a call did not simply succeed: the status it returns and the message logged with it
+/// (prefixed with the function's name when reported).
+#[derive(Debug)]
+pub(crate) struct Problem {
+    pub(crate) status: fmi2Status,
+    pub(crate) message: String,
+}
+
+impl Problem {
+    pub(crate) fn discard(message: impl Into<String>) -> Problem {
+        Problem {
+            status: fmi2Discard,
+            message: message.into(),
+        }
+    }
+    pub(crate) fn error(message: impl Into<String>) -> Problem {
+        Problem {
+            status: fmi2Error,
+            message: message.into(),
+        }
+    }
+    pub(crate) fn fatal(message: impl Into<String>) -> Problem {
+        Problem {
+            status: fmi2Fatal,
+            message: message.into(),
+        }
+    }
+}
+
+/// Communication points as `start + steps * step` with an integer count: time never
+/// accumulates rounding errors, whatever the number of steps.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Clock {
+    pub(crate) start: f64,
+    pub(crate) step: f64,
+    pub(crate) steps: u64,
+}
+
+impl Clock {
+    fn at(start: f64) -> Clock {
+        Clock {
+            start,
+            step: 0.0,
+            steps: 0,
+        }
+    }
+
+    pub(crate) fn time(&self) -> f64 {
+        self.start + self.steps as f64 * self.step
+    }
+}
+
+/// An FMU state (fmi2GetFMUstate): plain data, so a clone is a snapshot and serde serializes
+/// it.
+#[derive(Clone, Serialize, Deserialize)]
+pub(crate) struct Snapshot<M> {
+    model: M,
+    store: Store,
+    state: State,
+    clock: Clock,
+    stop_time: Option<f64>,
+    needs_initialize: bool,
+    last_step_status: fmi2Status,
+}
+
+/// Header of a serialized FMU state: magic, format version, hash of the GUID.
+const SNAPSHOT_MAGIC: [u8; 8] = *b"fmi2rsFS";
+const SNAPSHOT_FORMAT: u16 = 1;
+const SNAPSHOT_HEADER_LEN: usize = 8 + 2 + 8;
+
+pub(crate) struct Instance<M> {
+    pub(crate) logger: Logger,
+    pub(crate) state: State,
+    model: M,
+    store: Store,
+    clock: Clock,
+    stop_time: Option<f64>,
+    /// A parameter or input was set (or initialization mode entered) since `Model::initialize`
+    /// last ran.
+    needs_initialize: bool,
+    last_step_status: fmi2Status,
+    resource_dir: Option<PathBuf>,
+    guid_hash: [u8; 8],
+    /// What the last fmi2GetString returned; the pointers stay valid until the next call.
+    strings: Vec<CString>,
+}
+
+impl<M: Model> Instance<M> {
+    pub(crate) fn new(
+        logger: Logger,
+        resource_dir: Option<PathBuf>,
+        guid: &str,
+    ) -> Result<Instance<M>, Problem> {
+        let model = run_model("instantiate", || M::instantiate(resource_dir.as_deref()))?
+            .map_err(|message| Problem::error(format!("the model cannot be created: {message}")))?;
+        let info = M::info();
+        let mut instance = Instance {
+            logger,
+            state: State::Instantiated,
+            model,
+            store: Store::from_start_values(info),
+            clock: Clock::at(info.default_experiment.start_time),
+            stop_time: None,
+            needs_initialize: true,
+            last_step_status: fmi2OK,
+            resource_dir,
+            guid_hash: guid_hash(guid),
+            strings: Vec::new(),
+        };
+        instance.store.real[0] = instance.clock.time();
+        Ok(instance)
+    }
+
+    /// Logs `problem` (Error and Fatal always, others if their category is on) and moves the
+    /// instance to Error or Fatal for those statuses: the one place of status escalation.
+    pub(crate) fn report(&mut self, function_name: &str, problem: Problem) -> fmi2Status {
+        self.logger.log(
+            problem.status,
+            &format!("{function_name}: {}", problem.message),
+        );
+        match problem.status {
+            fmi2Error if self.state != State::Fatal => self.state = State::Error,
+            fmi2Fatal => self.state = State::Fatal,
+            _ => {}
+        }
+        problem.status
+    }
+
+    // --- logging -----------------------------------------------------------------------------
+
+    pub(crate) fn set_debug_logging(
+        &mut self,
+        logging_on: bool,
+        categories: &[&std::ffi::CStr],
+    ) -> Result<(), Problem> {
+        if categories.is_empty() {
+            self.logger.enable_all(logging_on);
+            return Ok(());
+        }
+        let mut chosen = Vec::with_capacity(categories.len());
+        for name in categories {
+            if *name == LOG_ALL {
+                chosen.extend(Category::ALL);
+            } else if let Some(category) = Category::from_name(name) {
+                chosen.push(category);
+            } else {
+                let known: Vec<String> = Category::ALL
+                    .iter()
+                    .map(|c| c.name().to_string_lossy().into_owned())
+                    .chain([LOG_ALL.to_string_lossy().into_owned()])
+                    .collect();
+                return Err(Problem::error(format!(
+                    "unknown log category {name:?}; the categories are {}",
+                    known.join(", ")
+                )));
+            }
+        }
+        for category in chosen {
+            self.logger.enable(category, logging_on);
+        }
+        Ok(())
+    }
+
+    // --- life cycle --------------------------------------------------------------------------
+
+    pub(crate) fn setup_experiment(
+        &mut self,
+        start_time: f64,
+        stop_time: Option<f64>,
+    ) -> Result<(), Problem> {
+        if !start_time.is_finite() {
+            return Err(Problem::error(format!(
+                "startTime {start_time} is not finite"
+            )));
+        }
+        if let Some(stop) = stop_time
+            && !(stop.is_finite() && stop >= start_time)
+        {
+            return Err(Problem::error(format!(
+                "stopTime {stop} must be finite and not before startTime {start_time}"
+            )));
+        }
+        self.clock = Clock::at(start_time);
+        self.stop_time = stop_time;
+        self.store.real[0] = start_time;
+        self.needs_initialize = true;
+        Ok(())
+    }
+
+    pub(crate) fn enter_initialization_mode(&mut self) -> Result<(), Problem> {
+        self.state = State::InitializationMode;
+        self.needs_initialize = true;
+        Ok(())
+    }
+
+    pub(crate) fn exit_initialization_mode(&mut self) -> Result<(), Problem> {
+        if self.needs_initialize {
+            self.initialize()?;
+        }
+        self.state = State::StepComplete;
+        self.last_step_status = fmi2OK;
+        Ok(())
+    }
+
+    pub(crate) fn terminate(&mut self) -> Result<(), Problem> {
+        self.state = State::Terminated;
+        Ok(())
+    }
+
+    /// Back to Instantiated with a fresh model and the start values, as after fmi2Instantiate.
+    pub(crate) fn reset(&mut self) -> Result<(), Problem> {
+        let resource_dir = self.resource_dir.as_deref();
+        self.model = run_model("instantiate", || M::instantiate(resource_dir))?
+            .map_err(|message| Problem::error(format!("the model cannot be created: {message}")))?;
+        let info = M::info();
+        self.store = Store::from_start_values(info);
+        self.clock = Clock::at(info.default_experiment.start_time);
+        self.store.real[0] = self.clock.time();
+        self.stop_time = None;
+        self.needs_initialize = true;
+        self.last_step_status = fmi2OK;
+        self.strings.clear();
+        self.state = State::Instantiated;
+        Ok(())
+    }
+
+    /// Runs `Model::initialize` at the start time; the model's outputs are then valid.
+    fn initialize(&mut self) -> Result<(), Problem> {
+        let start_time = self.clock.start;
+        self.store.real[0] = start_time;
+        let (model, store, logger) = (&mut self.model, &mut self.store, &self.logger);
+        let result = run_model("initialize", || model.initialize(store, start_time, logger))?;
+        self.store.real[0] = start_time;
+        result.map_err(|message| Problem::error(format!("initialization failed: {message}")))?;
+        self.needs_initialize = false;
+        Ok(())
+    }
+
+    // --- get ---------------------------------------------------------------------------------
+
+    /// Outputs read in initialization mode are the model's: initialize first if anything
+    /// changed since it last ran.
+    fn refresh_before_get(&mut self) -> Result<(), Problem> {
+        if self.state == State::InitializationMode && self.needs_initialize {
+            self.initialize()?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Problem> {
+        self.refresh_before_get()?;
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = slot_of(variable::<M>(*vr, Kind::Real)?);
+            *value = self.store.real[slot];
+        }
+        Ok(())
+    }
+
+    pub(crate) fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Problem> {
+        self.refresh_before_get()?;
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = slot_of(variable::<M>(*vr, Kind::Integer)?);
+            *value = self.store.integer[slot];
+        }
+        Ok(())
+    }
+
+    pub(crate) fn get_boolean(
+        &mut self,
+        vrs: &[u32],
+        values: &mut [fmi2Boolean],
+    ) -> Result<(), Problem> {
+        self.refresh_before_get()?;
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = slot_of(variable::<M>(*vr, Kind::Boolean)?);
+            *value = fmi2Boolean::from(self.store.boolean[slot]);
+        }
+        Ok(())
+    }
+
+    /// The strings of `vrs`, kept in the instance until the next fmi2GetString.
+    pub(crate) fn get_string(&mut self, vrs: &[u32]) -> Result<&[CString], Problem> {
+        self.refresh_before_get()?;
+        self.strings.clear();
+        for vr in vrs {
+            let slot = slot_of(variable::<M>(*vr, Kind::String)?);
+            // A C string cannot hold NUL; the model's text is cut at none, the NULs are dropped.
+            let text = self.store.string[slot].replace('\0', "");
+            self.strings.push(CString::new(text).unwrap_or_default());
+        }
+        Ok(&self.strings)
+    }
+
+    // --- set ---------------------------------------------------------------------------------
+    // Each Set checks the whole batch first and writes only if every element is accepted.
+
+    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Problem> {
+        for (vr, value) in vrs.iter().zip(values) {
+            let variable = self.settable(*vr, Kind::Real)?;
+            if !value.is_finite() {
+                return Err(refused(variable, value, "not a finite number"));
+            }
+            check_range(variable, *value, value)?;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            self.store.real[*vr as usize] = *value;
+        }
+        self.mark_assigned(vrs);
+        Ok(())
+    }
+
+    pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Problem> {
+        for (vr, value) in vrs.iter().zip(values) {
+            let variable = self.settable(*vr, Kind::Integer)?;
+            check_range(variable, f64::from(*value), value)?;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            self.store.integer[*vr as usize] = *value;
+        }
+        self.mark_assigned(vrs);
+        Ok(())
+    }
+
+    /// Only fmi2True (1) and fmi2False (0) are accepted: any other value usually means an
+    /// uninitialised or mistyped buffer, so it is refused rather than read as true.
+    pub(crate) fn set_boolean(
+        &mut self,
+        vrs: &[u32],
+        values: &[fmi2Boolean],
+    ) -> Result<(), Problem> {
+        for (vr, value) in vrs.iter().zip(values) {
+            let variable = self.settable(*vr, Kind::Boolean)?;
+            if !matches!(*value, 0 | 1) {
+                return Err(refused(
+                    variable,
+                    value,
+                    "not fmi2True (1) or fmi2False (0)",
+                ));
+            }
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            self.store.boolean[*vr as usize] = *value == 1;
+        }
+        self.mark_assigned(vrs);
+        Ok(())
+    }
+
+    /// `values` are already checked for NULL and decoded (export.rs); copied into the store.
+    pub(crate) fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), Problem> {
+        for vr in vrs {
+            self.settable(*vr, Kind::String)?;
+        }
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = &mut self.store.string[*vr as usize];
+            slot.clear();
+            slot.push_str(value);
+        }
+        self.mark_assigned(vrs);
+        Ok(())
+    }
+
+    fn mark_assigned(&mut self, vrs: &[u32]) {
+        for vr in vrs {
+            self.store.assigned[*vr as usize] = true;
+        }
+        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+            self.needs_initialize = true;
+        }
+    }
+
+    /// The variable `vr`, if it is of `kind` and the standard lets it be set in this state:
+    /// parameters (fixed) before the end of initialization, tunable parameters and inputs also
+    /// between steps; never `time`, outputs, locals, calculated parameters or constants.
+    pub(crate) fn settable(&self, vr: u32, kind: Kind) -> Result<&'static Variable, Problem> {
+        let variable = variable::<M>(vr, kind)?;
+        let initializing = matches!(self.state, State::Instantiated | State::InitializationMode);
+        let between_steps = self.state == State::StepComplete;
+        let forbidden = match (variable.causality, variable.variability) {
+            (Causality::Independent, _) => {
+                Some("is the independent variable: time advances only by fmi2DoStep")
+            }
+            (Causality::Output | Causality::Local | Causality::CalculatedParameter, _) => {
+                Some("is computed by the model and cannot be set")
+            }
+            (_, Variability::Constant) => Some("is a constant"),
+            (Causality::Parameter, Variability::Fixed) if !initializing => {
+                Some("is a fixed parameter: it can be set only before fmi2ExitInitializationMode")
+            }
+            (Causality::Parameter | Causality::Input, _) if initializing || between_steps => None,
+            _ => Some("cannot be set in this state"),
+        };
+        match forbidden {
+            None => Ok(variable),
+            Some(reason) => Err(Problem::error(format!(
+                "`{}` (value reference {vr}, {} {}) {reason} (the instance is in {:?})",
+                variable.name,
+                variability_name(variable.variability),
+                causality_name(variable.causality),
+                self.state
+            ))),
+        }
+    }
+
+    // --- step --------------------------------------------------------------------------------
+
+    pub(crate) fn do_step(
+        &mut self,
+        communication_point: f64,
+        step_size: f64,
+    ) -> Result<(), Problem> {
+        if !(step_size.is_finite() && step_size > 0.0) {
+            return Err(Problem::error(format!(
+                "communicationStepSize {step_size} must be finite and > 0"
+            )));
+        }
+        let now = self.clock.time();
+        // Masters that accumulate time drift by rounding errors; allow for those, not for a
+        // skipped or repeated step.
+        let tolerance = 1e-9 * now.abs().max(1.0) + 1e-6 * step_size;
+        // Written so that a NaN communication point is refused too.
+        let on_time = (communication_point - now).abs() <= tolerance;
+        if !on_time {
+            return Err(Problem::error(format!(
+                "currentCommunicationPoint {communication_point} is not the FMU's time {now}: \
+                 each step must start where the previous one ended"
+            )));
+        }
+        if step_size != self.clock.step {
+            // A new step size: count steps from here.
+            self.clock = Clock {
+                start: now,
+                step: step_size,
+                steps: 0,
+            };
+        }
+        let end = Clock {
+            steps: self.clock.steps + 1,
+            ..self.clock
+        }
+        .time();
+        if let Some(stop) = self.stop_time
+            && end > stop + tolerance
+        {
+            return Err(Problem::error(format!(
+                "the step from {now} to {end} goes past the stopTime {stop} of fmi2SetupExperiment"
+            )));
+        }
+        let (model, store, logger) = (&mut self.model, &mut self.store, &self.logger);
+        let outcome = run_model("do_step", || model.do_step(store, now, step_size, logger));
+        let outcome = match outcome {
+            Ok(outcome) => outcome,
+            Err(problem) => {
+                self.last_step_status = fmi2Error;
+                self.store.real[0] = now;
+                return Err(problem);
+            }
+        };
+        match outcome {
+            Ok(()) => {
+                self.clock.steps += 1;
+                self.store.real[0] = end;
+                self.last_step_status = fmi2OK;
+                Ok(())
+            }
+            Err(failure) => {
+                self.store.real[0] = now;
+                match failure {
+                    Failure::Discard(message) => {
+                        self.state = State::StepFailed;
+                        self.last_step_status = fmi2Discard;
+                        Err(Problem::discard(format!(
+                            "the step from {now} was not taken: {message}"
+                        )))
+                    }
+                    Failure::Error(message) => {
+                        self.last_step_status = fmi2Error;
+                        Err(Problem::error(message))
+                    }
+                    Failure::Fatal(message) => {
+                        self.last_step_status = fmi2Fatal;
+                        Err(Problem::fatal(message))
+                    }
+                }
+            }
+        }
+    }
+
+    // --- status ------------------------------------------------------------------------------
+
+    /// fmi2DoStepStatus: the status of the last fmi2DoStep.
+    pub(crate) fn status(&self, kind: fmi2StatusKind) -> Result<fmi2Status, Problem> {
+        match kind {
+            fmi2DoStepStatus => Ok(self.last_step_status),
+            _ => Err(unavailable(kind, "fmi2GetStatus", "fmi2DoStepStatus")),
+        }
+    }
+
+    /// fmi2LastSuccessfulTime: the end of the last completed step (after a discarded step,
+    /// its start).
+    pub(crate) fn real_status(&self, kind: fmi2StatusKind) -> Result<f64, Problem> {
+        match kind {
+            fmi2LastSuccessfulTime => Ok(self.clock.time()),
+            _ => Err(unavailable(
+                kind,
+                "fmi2GetRealStatus",
+                "fmi2LastSuccessfulTime",
+            )),
+        }
+    }
+
+    /// fmi2Terminated: true once the slave cannot go on without a roll back (a discarded step:
+    /// fmi2DoStep is not allowed in StepFailed) or after fmi2Terminate.
+    pub(crate) fn boolean_status(&self, kind: fmi2StatusKind) -> Result<bool, Problem> {
+        match kind {
+            fmi2Terminated => Ok(matches!(self.state, State::StepFailed | State::Terminated)),
+            _ => Err(unavailable(kind, "fmi2GetBooleanStatus", "fmi2Terminated")),
+        }
+    }
+
+    // --- FMU state ---------------------------------------------------------------------------
+
+    pub(crate) fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            model: self.model.clone(),
+            store: self.store.clone(),
+            state: self.state,
+            clock: self.clock,
+            stop_time: self.stop_time,
+            needs_initialize: self.needs_initialize,
+            last_step_status: self.last_step_status,
+        }
+    }
+
+    pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) {
+        self.model = snapshot.model.clone();
+        self.store.clone_from(&snapshot.store);
+        self.state = snapshot.state;
+        self.clock = snapshot.clock;
+        self.stop_time = snapshot.stop_time;
+        self.needs_initialize = snapshot.needs_initialize;
+        self.last_step_status = snapshot.last_step_status;
+    }
+
+    pub(crate) fn serialize(&self, snapshot: &Snapshot<M>) -> Result<Vec<u8>, Problem> {
+        let mut bytes = Vec::with_capacity(SNAPSHOT_HEADER_LEN + 1024);
+        bytes.extend_from_slice(&SNAPSHOT_MAGIC);
+        bytes.extend_from_slice(&SNAPSHOT_FORMAT.to_le_bytes());
+        bytes.extend_from_slice(&self.guid_hash);
+        postcard::to_io(snapshot, &mut bytes).map_err(|error| {
+            Problem::error(format!("the FMU state cannot be serialized: {error}"))
+        })?;
+        Ok(bytes)
+    }
+
+    /// Refuses bytes that are not a state of this model and table (magic, format, GUID).
+    pub(crate) fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, Problem> {
+        let refuse = |why: &str| Problem::error(format!("not an FMU state of this model: {why}"));
+        if bytes.len() < SNAPSHOT_HEADER_LEN || bytes[..8] != SNAPSHOT_MAGIC {
+            return Err(refuse("it lacks the header of a serialized state"));
+        }
+        let format = u16::from_le_bytes([bytes[8], bytes[9]]);
+        if format != SNAPSHOT_FORMAT {
+            return Err(refuse(&format!(
+                "format version {format}, this FMU reads {SNAPSHOT_FORMAT}"
+            )));
+        }
+        if bytes[10..SNAPSHOT_HEADER_LEN] != self.guid_hash {
+            return Err(refuse("it was saved by an FMU with another GUID"));
+        }
+        let snapshot: Snapshot<M> = postcard::from_bytes(&bytes[SNAPSHOT_HEADER_LEN..])
+            .map_err(|error| refuse(&format!("its data do not decode ({error})")))?;
+        if !snapshot.store.fits(M::info()) || snapshot.state == State::StartAndEnd {
+            return Err(refuse("its variables do not match the table"));
+        }
+        Ok(snapshot)
+    }
+}
+
+fn guid_hash(guid: &str) -> [u8; 8] {
+    let digest = Sha256::digest(guid.as_bytes());
+    let mut hash = [0; 8];
+    hash.copy_from_slice(&digest[..8]);
+    hash
+}
+
+/// The variable with value reference `vr`, if it exists and is of `kind`.
+fn variable<M: Model>(vr: u32, kind: Kind) -> Result<&'static Variable, Problem> {
+    let variables = M::info().variables;
+    let Some(variable) = variables.get(vr as usize) else {
+        return Err(Problem::error(format!(
+            "unknown value reference {vr} (this FMU has 0..={})",
+            variables.len().saturating_sub(1)
+        )));
+    };
+    if variable.kind != kind {
+        return Err(Problem::error(format!(
+            "value reference {vr} is `{}`, a {:?} variable, not a {kind:?}",
+            variable.name, variable.kind
+        )));
+    }
+    Ok(variable)
+}
+
+/// The store slot of a variable: its value reference (references are dense, checked at
+/// instantiation).
+fn slot_of(variable: &Variable) -> usize {
+    variable.value_reference as usize
+}
+
+fn refused(variable: &Variable, value: &dyn std::fmt::Display, why: &str) -> Problem {
+    Problem::error(format!(
+        "`{}` (value reference {}) = {value} refused: {why}",
+        variable.name, variable.value_reference
+    ))
+}
+
+fn check_range(
+    variable: &Variable,
+    value: f64,
+    shown: &dyn std::fmt::Display,
+) -> Result<(), Problem> {
+    let min = variable.min.unwrap_or(f64::NEG_INFINITY);
+    let max = variable.max.unwrap_or(f64::INFINITY);
+    if min <= value && value <= max {
+        Ok(())
+    } else {
+        Err(refused(variable, shown, &format!("outside [{min}, {max}]")))
+    }
+}
+
+fn unavailable(kind: fmi2StatusKind, function: &str, available: &str) -> Problem {
+    Problem::discard(format!(
+        "status kind {kind} is not available from {function} (only {available} is)"
+    ))
+}
+
+/// Runs model code, turning a panic into an fmi2Error naming where it happened. The instance
+/// then is in the Error state, so the half-updated model is never stepped again (fmi2Reset
+/// or fmi2SetFMUstate start over).
+pub(crate) fn run_model<T>(what: &str, call: impl FnOnce() -> T) -> Result<T, Problem> {
+    catch_unwind(AssertUnwindSafe(call)).map_err(|payload| {
+        Problem::error(format!(
+            "the model panicked in {what}: {}",
+            panic_message(payload.as_ref())
+        ))
+    })
+}
+
+pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> String {
+    if let Some(text) = payload.downcast_ref::<&str>() {
+        (*text).to_owned()
+    } else if let Some(text) = payload.downcast_ref::<String>() {
+        text.clone()
+    } else {
+        "(no message)".to_owned()
+    }
+}
