@@ -2,6 +2,7 @@
 //! it runs (drive cycles, fuel-economy analysis, plots).
 
 pub mod analysis;
+pub mod backward;
 pub mod cli;
 pub mod cosim;
 pub mod cycle;

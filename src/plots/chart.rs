@@ -63,7 +63,7 @@ pub struct StackedFigure {
 
 /// Most points a line keeps when drawn: far more than a 1200 px wide panel can show, few
 /// enough to keep an SVG of a 0.01 s recording small.
-const MAX_POINTS_PER_SERIES: usize = 2400;
+const MAX_POINTS_PER_SERIES: usize = 4000;
 
 /// Height of the area under the bottom panel that holds the x tick labels and title.
 const X_LABEL_AREA: u32 = 70;
@@ -124,7 +124,8 @@ impl StackedFigure {
                         PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
                     });
             }
-            if panel.series.iter().any(|s| !s.label.is_empty()) {
+            // A single line is named by the panel's axis title; a legend only tells lines apart.
+            if panel.series.len() > 1 {
                 chart
                     .configure_series_labels()
                     .position(SeriesLabelPosition::UpperRight)
