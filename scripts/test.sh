@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The test command. From a fresh Debian machine with a Rust toolchain: installs what the tests
+# need (libclang for the bindgen bindings of the FMI headers, the Python test environment),
+# builds and packages the FMUs, then runs every check: formatting, clippy, the Rust tests and
+# the fmpy tests. A failing setup or build stops at once; the checks all run, and the last line
+# says which failed.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+export DEBIAN_FRONTEND=noninteractive
+started=$SECONDS
+
+elapsed() {
+    local seconds=$(($SECONDS - $1))
+    printf '%dm%02ds' $((seconds / 60)) $((seconds % 60))
+}
+
+section() {
+    echo
+    echo "==> $*"
+}
+
+# Debian packages the build needs; installed only when missing (needs root, as on CI).
+install_system_packages() {
+    local wanted=(libclang-dev)
+    python3 -c 'import ensurepip, venv' 2>/dev/null || wanted+=(python3-venv)
+    local missing=() package
+    for package in "${wanted[@]}"; do
+        dpkg -s "$package" >/dev/null 2>&1 || missing+=("$package")
+    done
+    if ((${#missing[@]} == 0)); then
+        echo "system packages present: ${wanted[*]}"
+        return
+    fi
+    if ((EUID != 0)); then
+        echo "test.sh: missing Debian packages ${missing[*]}; install them as root: apt-get install ${missing[*]}" >&2
+        exit 1
+    fi
+    apt-get update
+    apt-get install -y --no-install-recommends "${missing[@]}"
+}
+
+for tool in cargo python3; do
+    command -v "$tool" >/dev/null || { echo "test.sh: $tool is not on PATH" >&2; exit 1; }
+done
+
+section "system packages"
+install_system_packages
+
+section "Python test environment"
+bash scripts/setup_venv.sh
+
+section "build and package the FMUs"
+step_started=$SECONDS
+bash scripts/build_fmus.sh
+echo "built in $(elapsed "$step_started")"
+
+# The checks. Each runs even when an earlier one failed.
+failed=()
+passed=()
+check() {
+    local name=$1
+    shift
+    section "$name: $*"
+    local step_started=$SECONDS
+    if "$@"; then
+        passed+=("$name")
+        echo "$name: ok in $(elapsed "$step_started")"
+    else
+        failed+=("$name")
+        echo "$name: FAILED in $(elapsed "$step_started")"
+    fi
+}
+
+# pytest exits 5 when it collected no test: that is a failure here, not a pass.
+pytest_fmpy() {
+    local status=0
+    .venv/bin/python -m pytest tests/fmpy "$@" || status=$?
+    if ((status == 5)); then
+        echo "pytest collected no tests in tests/fmpy" >&2
+    fi
+    return "$status"
+}
+
+check fmt cargo fmt --all --check
+check clippy cargo clippy --workspace --all-targets -- -D warnings
+# Release: the closed-loop car tests simulate whole drive cycles, and the release build of the
+# dependencies is already there from packaging the FMUs.
+check cargo-test cargo test --workspace --release
+check pytest pytest_fmpy
+
+echo
+if ((${#failed[@]} == 0)); then
+    echo "test.sh: all checks passed (${passed[*]}) in $(elapsed "$started")"
+else
+    echo "test.sh: FAILED: ${failed[*]}; passed: ${passed[*]:-none} ($(elapsed "$started"))"
+    exit 1
+fi
