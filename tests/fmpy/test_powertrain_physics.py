@@ -1,0 +1,252 @@
+"""The plant's physics checked from outside, through fmpy's FMI 2.0 API: coast-down against the
+road-load equation solved here, standing on the brakes, a full-throttle launch, and the energy
+balance over a run that uses every term."""
+
+import numpy as np
+import pytest
+
+import support
+from support import step_plant
+
+STEP = 0.01
+
+
+def _vehicle(slave):
+    """The road-load parameters, read from the FMU's own start values."""
+    names = ["vehicle.mass", "vehicle.dragCoefficient", "vehicle.frontalArea", "vehicle.rollingResistance",
+             "environment.airDensity", "environment.gravity"]
+    mass, cd, area, cr, rho, g = (slave.start(name) for name in names)
+    return mass, 0.5 * rho * cd * area, cr * mass * g
+
+
+def _coast_down_reference(v0, duration, mass, drag_factor, rolling_force, dt=1e-3):
+    """M dv/dt = -(1/2 rho Cd A v^2 + Cr M g) on a flat road in still air, by classical RK4;
+    returns speed and distance at `duration`."""
+
+    def derivative(state):
+        v = state[0]
+        return np.array([-(drag_factor * v * v + rolling_force) / mass, v])
+
+    state = np.array([v0, 0.0])
+    for _ in range(round(duration / dt)):
+        k1 = derivative(state)
+        k2 = derivative(state + dt / 2 * k1)
+        k3 = derivative(state + dt / 2 * k2)
+        k4 = derivative(state + dt * k3)
+        state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return state
+
+
+def test_coasting_in_neutral_follows_the_road_load_equation(powertrain):
+    slave = powertrain()
+    initial_speed = 27.78  # 100 km/h
+    slave.initialize({"vehicle.initialSpeed": initial_speed, "transmission.gearCommand": 0})
+    neutral = {"transmission.gearCommand": 0, "engine.torqueCommand": 0.0, "brake.torqueCommand": 0.0}
+    trace = step_plant(slave, lambda t: neutral, 30.0, STEP,
+                       ["vehicle.speed", "vehicle.distance", "energy.aero", "energy.rolling", "energy.kinetic"])
+    mass, drag_factor, rolling_force = _vehicle(slave)
+
+    speed, distance = _coast_down_reference(initial_speed, 30.0, mass, drag_factor, rolling_force)
+    assert trace["vehicle.speed"][0] == pytest.approx(initial_speed, rel=1e-12)
+    assert trace["vehicle.speed"][-1] == pytest.approx(speed, rel=5e-3)
+    assert trace["vehicle.distance"][-1] == pytest.approx(distance, rel=5e-3)
+    # 30 s of coasting from 100 km/h loses a good part of the speed, as the equation says.
+    assert speed < 0.8 * initial_speed
+
+    # In neutral all the kinetic energy lost goes into air drag and rolling resistance.
+    lost = trace["energy.kinetic"][0] - trace["energy.kinetic"][-1]
+    assert trace["energy.kinetic"][0] == pytest.approx(0.5 * mass * initial_speed**2, rel=1e-9)
+    assert trace["energy.aero"][-1] + trace["energy.rolling"][-1] == pytest.approx(lost, rel=5e-3)
+    v = trace["vehicle.speed"]
+    aero_work = np.sum(STEP * drag_factor * (v[1:] ** 3 + v[:-1] ** 3) / 2)
+    assert trace["energy.aero"][-1] == pytest.approx(aero_work, rel=5e-3)
+
+
+def test_standing_on_the_brakes_in_first_gear_with_the_engine_idling(powertrain, driver):
+    """The driver FMU's ECU governs idle (target speed 0), the brakes are fully applied in
+    first gear: the car must stand still and the engine must hold its idle speed."""
+    plant, controller = powertrain(), driver()
+    brake = controller.start("brake.maxTorque")
+    idle = plant.start("engine.idleSpeed")
+    plant.initialize({"transmission.gearCommand": 1, "brake.torqueCommand": brake})
+    controller.initialize({"cycle.speed": 0.0, "cycle.speedAhead": 0.0, "vehicle.speed": 0.0, "engine.speed": idle})
+
+    names = ["vehicle.speed", "vehicle.distance", "engine.speed", "engine.torque", "torqueConverter.speedRatio",
+             "torqueConverter.turbineTorque", "energy.engine", "energy.torqueConverterLoss",
+             "energy.engineInertia", "energy.brake"]
+    state = {}
+
+    def inputs(t):
+        speed, engine_speed = plant.get_reals(["vehicle.speed", "engine.speed"])
+        controller.set_values({"cycle.speed": 0.0, "cycle.speedAhead": 0.0,
+                               "vehicle.speed": speed, "engine.speed": engine_speed})
+        controller.fmu.doStep(t, STEP)
+        state["torque"] = controller.get("engine.torqueCommand")
+        return {"engine.torqueCommand": state["torque"], "transmission.gearCommand": 1,
+                "brake.torqueCommand": brake}
+
+    trace = step_plant(plant, inputs, 20.0, STEP, names)
+    time = trace["time"]
+    settled = time >= 10.0
+
+    assert np.abs(trace["vehicle.speed"]).max() < 1e-3, "the car creeps on its brakes"
+    assert abs(trace["vehicle.distance"][-1]) < 1e-3
+    engine_speed = trace["engine.speed"][settled]
+    assert engine_speed.mean() == pytest.approx(idle, rel=0.05), "the engine does not hold its idle speed"
+    assert engine_speed.std() < 0.01 * idle, "the idle speed is not steady"
+    assert np.abs(trace["torqueConverter.speedRatio"]).max() < 1e-3, "the turbine must stand with the car"
+    # At stall the converter multiplies the engine's torque.
+    assert np.all(trace["torqueConverter.turbineTorque"][settled] > trace["engine.torque"][settled])
+    assert np.all(trace["engine.torque"][settled] > 0.0)
+    # Nothing moves downstream of the converter, so it dissipates all the engine's work.
+    engine_work = trace["energy.engine"][-1]
+    stored = trace["energy.engineInertia"][-1] - trace["energy.engineInertia"][0]
+    assert engine_work > 0.0
+    assert trace["energy.torqueConverterLoss"][-1] + stored == pytest.approx(engine_work, rel=5e-3)
+
+
+def _full_throttle_launch(powertrain, duration=5.0):
+    slave = powertrain()
+    command = slave.variable("engine.torqueCommand")
+    full = min(float(command.max), 1000.0) if command.max is not None else 1000.0
+    slave.initialize({"transmission.gearCommand": 1})
+    launch = {"engine.torqueCommand": full, "transmission.gearCommand": 1, "brake.torqueCommand": 0.0}
+    names = ["vehicle.speed", "vehicle.acceleration", "engine.speed", "engine.torque", "engine.power",
+             "engine.fuelRate", "torqueConverter.speedRatio", "wheel.tractiveForce"]
+    return slave, full, step_plant(slave, lambda t: launch, duration, STEP, names)
+
+
+def test_full_throttle_launch_in_first_gear(powertrain):
+    slave, full, trace = _full_throttle_launch(powertrain)
+    time = trace["time"]
+    idle = slave.start("engine.idleSpeed")
+    engine_speed = trace["engine.speed"]
+
+    # Engine speed: from idle, a quick flare while the converter slips, then a steady climb
+    # with the car; it never falls.
+    assert engine_speed[0] == pytest.approx(idle, rel=0.05)
+    assert np.all(np.diff(engine_speed) >= -1e-6 * engine_speed[1:]), "engine speed must rise monotonically"
+    engine_acceleration = np.diff(engine_speed) / STEP
+    assert time[np.argmax(engine_acceleration)] < 1.0, "the flare comes first"
+    later = engine_acceleration[time[1:] > 2.0]
+    assert np.median(later) > 0.0
+    assert np.median(later) < 0.3 * engine_acceleration.max(), "no flare: the engine speed rises evenly"
+    assert engine_speed[np.searchsorted(time, 1.0)] > 1.3 * idle
+
+    # The full-load curve limits the torque well below the command.
+    assert trace["engine.torque"].max() < 0.5 * full
+
+    # Converter speed ratio: 0 with the car at rest, then rising towards coupling.
+    ratio = trace["torqueConverter.speedRatio"]
+    assert ratio[0] == pytest.approx(0.0, abs=1e-9)
+    assert np.all((ratio >= 0.0) & (ratio <= 1.0 + 1e-9))
+    assert np.all(np.diff(ratio) >= -1e-9), "speed ratio must rise monotonically"
+    assert ratio[-1] > 0.5
+
+    # Wheel force is highest at launch, where the converter multiplies torque most.
+    force = trace["wheel.tractiveForce"]
+    assert time[np.argmax(force)] < 1.5
+    assert force[-1] < 0.8 * force.max()
+    assert np.all(force[1:] > 0.0)
+
+    # Fuel rate rises with engine power.
+    fuel_rate, power = trace["engine.fuelRate"], trace["engine.power"]
+    assert np.corrcoef(fuel_rate, power)[0, 1] > 0.95
+    assert fuel_rate[-1] > 2.0 * fuel_rate[0] > 0.0
+
+
+def test_launch_obeys_newtons_law(powertrain):
+    slave, _, trace = _full_throttle_launch(powertrain)
+    mass, drag_factor, rolling_force = _vehicle(slave)
+    v = trace["vehicle.speed"]
+    moving = v > 0.1
+    resistance = drag_factor * v**2 + rolling_force
+    net_force = trace["wheel.tractiveForce"] - resistance
+    assert (mass * trace["vehicle.acceleration"])[moving] == pytest.approx(net_force[moving], rel=1e-2)
+
+
+def _mixed_run_inputs(t):
+    """Launch and shift up, climb a grade against a head wind, coast downhill in third, brake to
+    a stop in first and stand on the brakes."""
+    if t < 12.0:
+        gear = 1 if t < 4.0 else 2 if t < 8.0 else 3
+        return {"engine.torqueCommand": 150.0, "transmission.gearCommand": gear, "brake.torqueCommand": 0.0,
+                "road.grade": 0.0, "road.windSpeed": 0.0}
+    if t < 25.0:
+        return {"engine.torqueCommand": 90.0, "transmission.gearCommand": 3, "brake.torqueCommand": 0.0,
+                "road.grade": 0.03, "road.windSpeed": 4.0}
+    if t < 35.0:
+        return {"engine.torqueCommand": 0.0, "transmission.gearCommand": 3, "brake.torqueCommand": 0.0,
+                "road.grade": -0.02, "road.windSpeed": 0.0}
+    # A little torque keeps the engine turning against the stalled converter.
+    gear = 2 if t < 38.0 else 1
+    return {"engine.torqueCommand": 20.0, "transmission.gearCommand": gear, "brake.torqueCommand": 2500.0,
+            "road.grade": 0.0, "road.windSpeed": 0.0}
+
+
+ENERGY = ["energy.fuel", "energy.engine", "energy.engineInertia", "energy.torqueConverterLoss",
+          "energy.transmissionLoss", "energy.differentialLoss", "energy.wheel", "energy.wheelTraction",
+          "energy.brake", "energy.aero", "energy.rolling", "energy.grade", "energy.kinetic"]
+
+
+@pytest.fixture(scope="module")
+def mixed_run(powertrain_fmu, powertrain_dir):
+    with support.Slave(powertrain_fmu, powertrain_dir) as slave:
+        slave.initialize({"transmission.gearCommand": 1})
+        trace = step_plant(slave, _mixed_run_inputs, 45.0, STEP,
+                           ENERGY + ["engine.fuelMass", "vehicle.speed", "engine.speed"])
+    return trace
+
+
+def _balance(total, parts):
+    """The relative error of total = sum(parts), against the size of the flows."""
+    scale = abs(total) + sum(abs(part) for part in parts)
+    return abs(total - sum(parts)) / scale
+
+
+def test_energy_outputs_start_from_zero_and_the_run_uses_every_term(mixed_run):
+    for name in ENERGY:
+        if name not in ("energy.engineInertia", "energy.kinetic"):
+            assert mixed_run[name][0] == 0.0, f"{name} must start at 0"
+    final = {name: mixed_run[name][-1] for name in ENERGY}
+    for name in ["energy.fuel", "energy.engine", "energy.torqueConverterLoss", "energy.transmissionLoss",
+                 "energy.differentialLoss", "energy.wheelTraction", "energy.brake", "energy.aero",
+                 "energy.rolling"]:
+        assert final[name] > 0.0, f"{name} is not used by the run"
+    assert mixed_run["energy.grade"].max() > 0.0 and abs(mixed_run["vehicle.speed"][-1]) < 1e-3
+
+
+def test_fuel_energy_is_fuel_mass_times_heating_value(mixed_run):
+    fuel_mass_kg = mixed_run["engine.fuelMass"] / 1000.0
+    heating_value = mixed_run["energy.fuel"][-1] / fuel_mass_kg[-1]
+    assert 40e6 < heating_value < 46e6, f"lower heating value {heating_value:.4g} J/kg is not a gasoline's"
+    assert mixed_run["energy.fuel"] == pytest.approx(heating_value * fuel_mass_kg, rel=1e-9, abs=1e-6)
+    efficiency = mixed_run["energy.engine"][-1] / mixed_run["energy.fuel"][-1]
+    assert 0.05 < efficiency < 0.40, f"engine efficiency {efficiency:.3f} over the run is not physical"
+
+
+def test_engine_work_balance(mixed_run):
+    f = {name: mixed_run[name] for name in ENERGY}
+    stored = f["energy.engineInertia"][-1] - f["energy.engineInertia"][0]
+    parts = [f["energy.wheel"][-1], f["energy.torqueConverterLoss"][-1], f["energy.transmissionLoss"][-1],
+             f["energy.differentialLoss"][-1], stored]
+    assert _balance(f["energy.engine"][-1], parts) < 5e-3
+
+
+def test_wheel_work_balance(mixed_run):
+    f = {name: mixed_run[name] for name in ENERGY}
+    kinetic = f["energy.kinetic"][-1] - f["energy.kinetic"][0]
+    parts = [kinetic, f["energy.aero"][-1], f["energy.rolling"][-1], f["energy.grade"][-1], f["energy.brake"][-1]]
+    assert _balance(f["energy.wheel"][-1], parts) < 5e-3
+    assert f["energy.wheelTraction"][-1] >= f["energy.wheel"][-1]
+
+
+def test_balances_hold_at_every_point(mixed_run):
+    f = {name: mixed_run[name] for name in ENERGY}
+    engine_side = (f["energy.wheel"] + f["energy.torqueConverterLoss"] + f["energy.transmissionLoss"]
+                   + f["energy.differentialLoss"] + f["energy.engineInertia"] - f["energy.engineInertia"][0])
+    wheel_side = (f["energy.kinetic"] - f["energy.kinetic"][0] + f["energy.aero"] + f["energy.rolling"]
+                  + f["energy.grade"] + f["energy.brake"])
+    scale = f["energy.fuel"][-1]
+    assert np.abs(f["energy.engine"] - engine_side).max() < 5e-3 * scale
+    assert np.abs(f["energy.wheel"] - wheel_side).max() < 5e-3 * scale
