@@ -68,6 +68,17 @@ pub struct EnergySplit {
 }
 
 impl EnergySplit {
+    /// The terms and the total with their names, in table order.
+    pub fn terms(&self) -> [(&'static str, f64); 5] {
+        [
+            ("inertial", self.inertial_j),
+            ("aerodynamic", self.aero_j),
+            ("rolling", self.rolling_j),
+            ("grade", self.grade_j),
+            ("total", self.total_j),
+        ]
+    }
+
     fn add(&mut self, step: &StepPower) {
         self.inertial_j += step.inertial_w * step.dt_s;
         self.aero_j += step.aero_w * step.dt_s;
@@ -103,6 +114,18 @@ pub struct BackwardResult {
     pub max_braking_power_time_s: f64,
     /// Braking energy available for regeneration at the wheels, J (`-braking.total_j`).
     pub regen_available_j: f64,
+}
+
+impl BackwardResult {
+    /// Each term (and the total) as `[net, traction, braking]`, J.
+    pub fn energy_rows(&self) -> [(&'static str, [f64; 3]); 5] {
+        let (net, traction, braking) = (
+            self.net.terms(),
+            self.traction.terms(),
+            self.braking.terms(),
+        );
+        std::array::from_fn(|k| (net[k].0, [net[k].1, traction[k].1, braking[k].1]))
+    }
 }
 
 /// The result and the per-step powers behind it.
@@ -255,22 +278,13 @@ impl fmt::Display for BackwardResult {
             "  {:<24}{:>14}{:>14}{:>14}",
             "wheel energy [kJ]", "net", "traction", "braking"
         )?;
-        type Term = fn(&EnergySplit) -> f64;
-        let rows: [(&str, Term); 5] = [
-            ("inertial", |e| e.inertial_j),
-            ("aerodynamic", |e| e.aero_j),
-            ("rolling", |e| e.rolling_j),
-            ("grade", |e| e.grade_j),
-            ("total", |e| e.total_j),
-        ];
-        for (label, term) in rows {
+        for (label, [net, traction, braking]) in self.energy_rows() {
             writeln!(
                 f,
-                "  {:<24}{:>14.3}{:>14.3}{:>14.3}",
-                label,
-                term(&self.net) / 1e3,
-                term(&self.traction) / 1e3,
-                term(&self.braking) / 1e3
+                "  {label:<24}{:>14.3}{:>14.3}{:>14.3}",
+                net / 1e3,
+                traction / 1e3,
+                braking / 1e3
             )?;
         }
         writeln!(

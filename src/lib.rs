@@ -9,3 +9,4 @@ pub mod cycle;
 pub mod fmi;
 pub mod plots;
 pub mod recording;
+pub mod report;
