@@ -1,1 +1,456 @@
-//! (being written)
+//! The `vehsim` command line: `run` (the whole car over a cycle), `cycles` (the bundled cycles)
+//! and `info` (an FMU's variables).
+
+use std::io::{BufRead, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use crate::analysis::{RunInfo, Summary};
+use crate::cosim::RunError;
+use crate::cosim::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource};
+use crate::cosim::fmu::variable_of;
+use crate::cycle::{BUNDLED, Cycle};
+use crate::fmi::{Fmu, ModelDescription};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "vehsim",
+    version,
+    about = "Fuel economy of a conventional car over drive cycles: FMI 2.0 co-simulation of a \
+             driver/controller FMU and a powertrain FMU"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+// Parsed once; the size difference between the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the whole car (cycle → driver → powertrain → driver) over a drive cycle: prints a
+    /// summary and writes result.csv and summary.json.
+    Run(RunArgs),
+    /// List the bundled drive cycles with their statistics.
+    Cycles,
+    /// List an FMU's variables (a .fmu file or folder, or `powertrain` / `driver` for the
+    /// embedded ones).
+    Info {
+        /// Path of a .fmu archive or an unpacked FMU folder, or `powertrain` / `driver`.
+        fmu: String,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// A bundled cycle (see `vehsim cycles`) or a CSV file `time_s,speed_mps[,grade]`. Without
+    /// it, a menu is shown when run from a terminal.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub cycle: Option<String>,
+    /// Output folder [default: out/<cycle>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Communication step, s.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_STEP_S, allow_hyphen_values = true)]
+    pub step: f64,
+    /// Stop time, s [default: the end of the cycle].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub stop: Option<f64>,
+    /// Time between rows of result.csv, s (a whole number of steps) [default: every step].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub output_interval: Option<f64>,
+    /// Vehicle data file (TOML or JSON), given to both FMUs as `vehicle.file`.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// Set a parameter or start value before initialization, e.g.
+    /// `powertrain.vehicle.mass=1600` (repeatable).
+    #[arg(long = "param", value_name = "COMPONENT.VARIABLE=VALUE")]
+    pub params: Vec<String>,
+    /// Variables to record, comma-separated `component.variable` names [default: what the
+    /// summary and the plots use]. Speed, distance and fuel mass are always recorded.
+    #[arg(long, value_name = "VAR,VAR,...", value_delimiter = ',')]
+    pub record: Option<Vec<String>>,
+    /// Folder with powertrain.fmu and driver.fmu to use instead of the embedded ones.
+    #[arg(long, value_name = "DIR")]
+    pub fmu_dir: Option<PathBuf>,
+    /// The powertrain FMU to use (overrides --fmu-dir).
+    #[arg(long, value_name = "FILE")]
+    pub powertrain_fmu: Option<PathBuf>,
+    /// The driver/controller FMU to use (overrides --fmu-dir).
+    #[arg(long, value_name = "FILE")]
+    pub driver_fmu: Option<PathBuf>,
+    /// Print nothing but errors.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The whole program: parse the arguments, run, and turn any error into one line on stderr.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
+    match execute(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let message = format!("{e:#}").replace(['\n', '\r'], " ");
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn usage_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        _ => {
+            let rendered = e.render().to_string();
+            let first = rendered.lines().next().unwrap_or("error: bad arguments");
+            eprintln!("{first} (see `vehsim --help`)");
+            ExitCode::from(2)
+        }
+    }
+}
+
+pub fn execute(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run(args) => run(&args),
+        Command::Cycles => {
+            print!("{}", cycles_table()?);
+            Ok(())
+        }
+        Command::Info { fmu } => {
+            print!("{}", info(&fmu)?);
+            Ok(())
+        }
+    }
+}
+
+/// `vehsim run`.
+pub fn run(args: &RunArgs) -> Result<()> {
+    let cycle = match &args.cycle {
+        Some(name) => Cycle::load(name)?,
+        None if std::io::stdin().is_terminal() => choose_cycle()?,
+        None => bail!(
+            "no --cycle given (bundled cycles: {}; or a CSV file)",
+            Cycle::bundled_names().collect::<Vec<_>>().join(", ")
+        ),
+    };
+    let mut setup = CarSetup::new(cycle);
+    setup.step_s = args.step;
+    setup.stop_s = args.stop;
+    setup.output_interval_s = args.output_interval;
+    setup.vehicle_file = args.vehicle.clone();
+    setup.record = args.record.clone();
+    setup.parameters = args
+        .params
+        .iter()
+        .map(|p| car::parse_assignment(p))
+        .collect::<Result<_>>()?;
+    // Refuse a bad time grid before loading anything.
+    let experiment = setup.experiment()?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&setup.cycle.name));
+    let fmus = CarFmus::load(&FmuSource {
+        directory: args.fmu_dir.clone(),
+        powertrain: args.powertrain_fmu.clone(),
+        driver: args.driver_fmu.clone(),
+    })?;
+    let result_csv = out.join("result.csv");
+    let finished = match car::run(&fmus, &setup) {
+        Ok(finished) => finished,
+        Err(e) => {
+            let Some(failure) = e.downcast_ref::<RunError>() else {
+                return Err(e);
+            };
+            if failure.recording.is_empty() {
+                return Err(e);
+            }
+            // Keep what was computed: the rows up to the failure help to see why.
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create {}", out.display()))?;
+            failure.recording.write_csv(&result_csv)?;
+            let last = failure.recording.time.last().copied().unwrap_or(0.0);
+            return Err(e.context(format!(
+                "the run stopped (rows up to t = {last} s are in {})",
+                result_csv.display()
+            )));
+        }
+    };
+    let info = RunInfo {
+        step_s: experiment.step(),
+        stop_time_s: experiment.stop(),
+        steps: experiment.steps(),
+        wall_time_s: finished.wall_time_s,
+        vehicle: match &setup.vehicle_file {
+            Some(file) => file.display().to_string(),
+            None => "built-in reference vehicle".to_owned(),
+        },
+    };
+    let summary = Summary::new(&finished.recording, &setup.cycle, &info)?;
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    finished.recording.write_csv(&result_csv)?;
+    let summary_json = out.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary)?;
+    std::fs::write(&summary_json, json + "\n")
+        .with_context(|| format!("cannot write {}", summary_json.display()))?;
+    if !args.quiet {
+        println!("vehsim run: {}", summary.cycle);
+        print!("{}", summary.table());
+        println!(
+            "  {:<24}{}, {}",
+            "wrote",
+            result_csv.display(),
+            summary_json.display()
+        );
+    }
+    Ok(())
+}
+
+/// The numbered menu of bundled cycles, read from the terminal.
+fn choose_cycle() -> Result<Cycle> {
+    let mut stdout = std::io::stdout();
+    writeln!(stdout, "Drive cycles:")?;
+    for (i, c) in BUNDLED.iter().enumerate() {
+        writeln!(stdout, "  {}) {:<8} {}", i + 1, c.name, c.description)?;
+    }
+    let stdin = std::io::stdin();
+    let mut line = String::new();
+    loop {
+        write!(stdout, "Choose a cycle [1-{}]: ", BUNDLED.len())?;
+        stdout.flush()?;
+        line.clear();
+        if stdin.lock().read_line(&mut line)? == 0 {
+            bail!("no cycle chosen");
+        }
+        let answer = line.trim();
+        let by_number = answer
+            .parse::<usize>()
+            .ok()
+            .and_then(|n| n.checked_sub(1))
+            .and_then(|i| BUNDLED.get(i));
+        if let Some(c) = by_number {
+            return Cycle::bundled(c.name);
+        }
+        match Cycle::bundled(answer) {
+            Ok(c) => return Ok(c),
+            Err(e) => writeln!(stdout, "{e:#}")?,
+        }
+    }
+}
+
+/// `vehsim cycles`: one line per bundled cycle.
+pub fn cycles_table() -> Result<String> {
+    let mut rows = vec![[
+        "cycle".to_owned(),
+        "duration s".to_owned(),
+        "distance km".to_owned(),
+        "max km/h".to_owned(),
+        "mean km/h".to_owned(),
+        "stops".to_owned(),
+        "idle".to_owned(),
+        "description".to_owned(),
+    ]];
+    for bundled in &BUNDLED {
+        let s = Cycle::bundled(bundled.name)?.statistics();
+        rows.push([
+            bundled.name.to_owned(),
+            format!("{:.0}", s.duration_s),
+            format!("{:.3}", s.distance_m / 1000.0),
+            format!("{:.2}", s.max_speed_mps * 3.6),
+            format!("{:.2}", s.mean_speed_mps * 3.6),
+            s.stops.to_string(),
+            format!("{:.1} %", s.idle_fraction * 100.0),
+            bundled.description.to_owned(),
+        ]);
+    }
+    Ok(aligned(
+        &rows,
+        &[false, true, true, true, true, true, true, false],
+    ))
+}
+
+/// `vehsim info`: the model and its variables.
+pub fn info(fmu: &str) -> Result<String> {
+    let path = Path::new(fmu);
+    let loaded = if path.exists() {
+        Fmu::open(path).with_context(|| format!("cannot load FMU {}", path.display()))?
+    } else {
+        let embedded = match fmu {
+            "powertrain" => car::EMBEDDED_POWERTRAIN_FMU,
+            "driver" => car::EMBEDDED_DRIVER_FMU,
+            _ => bail!(
+                "no FMU at `{fmu}` (give a .fmu file or folder, or `powertrain` / `driver` for \
+                 the embedded ones)"
+            ),
+        };
+        Fmu::from_archive_bytes(&format!("{fmu}.fmu"), embedded)
+            .with_context(|| format!("cannot load the embedded {fmu}.fmu"))?
+    };
+    Ok(describe(loaded.description()))
+}
+
+fn describe(d: &ModelDescription) -> String {
+    let mut out = String::new();
+    let mut line = |label: &str, value: String| out.push_str(&format!("{label:<20}{value}\n"));
+    line("model", d.model_name.clone());
+    if let Some(description) = &d.description {
+        line("description", description.clone());
+    }
+    line("FMI version", d.fmi_version.clone());
+    line("GUID", d.guid.clone());
+    match &d.co_simulation {
+        Some(cs) => line(
+            "co-simulation",
+            format!("modelIdentifier {}", cs.model_identifier),
+        ),
+        None => line("co-simulation", "not supported".to_owned()),
+    }
+    if let Some(e) = &d.default_experiment {
+        let show = |v: Option<f64>, unit: &str| v.map_or("-".to_owned(), |v| format!("{v}{unit}"));
+        line(
+            "default experiment",
+            format!(
+                "start {}, stop {}, step {}, tolerance {}",
+                show(e.start_time, " s"),
+                show(e.stop_time, " s"),
+                show(e.step_size, " s"),
+                show(e.tolerance, "")
+            ),
+        );
+    }
+    line("variables", d.variables.len().to_string());
+    let mut rows = vec![
+        [
+            "vr",
+            "name",
+            "causality",
+            "variability",
+            "type",
+            "unit",
+            "start",
+        ]
+        .map(str::to_owned),
+    ];
+    for v in &d.variables {
+        let ours = variable_of(v);
+        rows.push([
+            v.value_reference.to_string(),
+            v.name.clone(),
+            ours.causality.to_string(),
+            ours.variability.to_string(),
+            ours.ty.to_string(),
+            ours.unit.clone().unwrap_or_default(),
+            ours.start.map(|s| s.to_string()).unwrap_or_default(),
+        ]);
+    }
+    out.push('\n');
+    out.push_str(&aligned(
+        &rows,
+        &[true, false, false, false, false, false, false],
+    ));
+    out
+}
+
+/// Rows as columns padded to their widest cell (right-aligned where `right[k]`).
+fn aligned<const N: usize>(rows: &[[String; N]], right: &[bool; N]) -> String {
+    let mut widths = [0; N];
+    for row in rows {
+        for (w, cell) in widths.iter_mut().zip(row) {
+            *w = (*w).max(cell.chars().count());
+        }
+    }
+    let mut out = String::new();
+    for row in rows {
+        let mut cells = Vec::with_capacity(N);
+        for k in 0..N {
+            let pad = widths[k] - row[k].chars().count();
+            let cell = if right[k] {
+                format!("{}{}", " ".repeat(pad), row[k])
+            } else if k + 1 < N {
+                format!("{}{}", row[k], " ".repeat(pad))
+            } else {
+                row[k].clone()
+            };
+            cells.push(cell);
+        }
+        out.push_str(cells.join("  ").trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn run_arguments_parse() {
+        let cli = Cli::try_parse_from([
+            "vehsim",
+            "run",
+            "--cycle",
+            "hwfet",
+            "--step",
+            "-0.01",
+            "--param",
+            "powertrain.vehicle.mass=1600",
+            "--param",
+            "driver.driver.kp=8",
+            "--record",
+            "powertrain.engine.speed,driver.driver.brakePedal",
+        ])
+        .unwrap();
+        let Command::Run(args) = cli.command else {
+            panic!("not run")
+        };
+        assert_eq!(args.step, -0.01);
+        assert_eq!(args.params.len(), 2);
+        assert_eq!(
+            args.record.unwrap(),
+            ["powertrain.engine.speed", "driver.driver.brakePedal"]
+        );
+    }
+
+    #[test]
+    fn the_cycles_table_lists_every_bundled_cycle_aligned() {
+        let table = cycles_table().unwrap();
+        let lines: Vec<&str> = table.lines().collect();
+        assert_eq!(lines.len(), 1 + BUNDLED.len());
+        assert!(lines[1].starts_with("udds"), "{table}");
+        assert!(
+            lines[1].contains("1369") && lines[1].contains("11.990"),
+            "{table}"
+        );
+        assert!(
+            lines[1].contains("91.25") && lines[1].contains("31.53"),
+            "{table}"
+        );
+        // The distance column ends at the same place on every line.
+        let end = lines[0].find("distance km").unwrap() + "distance km".len();
+        for l in &lines[1..] {
+            assert!(l[..end].ends_with(|c: char| c.is_ascii_digit()), "{l}");
+        }
+    }
+}

@@ -393,7 +393,13 @@ impl CycleStatistics {
             max_deceleration_mps2 = max_deceleration_mps2.min(acceleration);
         }
         let ends_standing = speed_mps.last() == Some(&0.0);
-        let per_duration = |x: f64| if duration_s > 0.0 { x / duration_s } else { 0.0 };
+        let per_duration = |x: f64| {
+            if duration_s > 0.0 {
+                x / duration_s
+            } else {
+                0.0
+            }
+        };
         CycleStatistics {
             duration_s,
             samples: n,
@@ -439,7 +445,10 @@ mod tests {
         assert_eq!(Cycle::bundled("UDDS").unwrap().name, "udds");
         let err = format!("{:#}", Cycle::bundled("udd").unwrap_err());
         assert!(err.contains("did you mean `udds`?"), "{err}");
-        assert!(err.contains("udds, hwfet, ftp75, us06, nedc, wltc3b, wltc3a"), "{err}");
+        assert!(
+            err.contains("udds, hwfet, ftp75, us06, nedc, wltc3b, wltc3a"),
+            "{err}"
+        );
         let err = format!("{:#}", Cycle::bundled("zzzzzzzzzz").unwrap_err());
         assert!(!err.contains("did you mean"), "{err}");
     }
@@ -507,7 +516,11 @@ mod tests {
         times.extend([300.5, 12.25, 599.99, 0.0, 1e9]);
         for t in times {
             let fresh = Cursor::default().interpolate(&c.time_s, &c.speed_mps, t);
-            assert_eq!(cursor.interpolate(&c.time_s, &c.speed_mps, t), fresh, "t = {t}");
+            assert_eq!(
+                cursor.interpolate(&c.time_s, &c.speed_mps, t),
+                fresh,
+                "t = {t}"
+            );
         }
     }
 
@@ -526,7 +539,10 @@ mod tests {
         assert!(error("0,0\n1,1\n").contains("my.csv:1: the header line"));
         assert!(error("t,v\n0,0\n1,1\n").contains("my.csv:1: the header must be"));
         let e = error("time_s,speed_mps\n0,0\n1,abc\n");
-        assert!(e.contains("my.csv:3: speed_mps `abc` is not a number"), "{e}");
+        assert!(
+            e.contains("my.csv:3: speed_mps `abc` is not a number"),
+            "{e}"
+        );
         let e = error("time_s,speed_mps\n0,0\n1,NaN\n");
         assert!(e.contains("my.csv:3: speed_mps is NaN"), "{e}");
         let e = error("time_s,speed_mps\n0,0\ninf,1\n");

@@ -1,1 +1,5 @@
-fn main() {}
+//! `vehsim`: see [`vehsim::cli`].
+
+fn main() -> std::process::ExitCode {
+    vehsim::cli::main()
+}

@@ -1,0 +1,616 @@
+//! A system of components, its connections, start values and recorded variables, and the
+//! fixed-step Gauss-Seidel run over it. The coupling is described in the module docs of
+//! [`crate::cosim`].
+
+use std::fmt;
+
+use crate::cosim::component::{
+    Causality, Component, ComponentError, Exchange, Lane, Role, Value, Values, Variability,
+    Variable,
+};
+use crate::cosim::names::did_you_mean;
+use crate::recording::Recording;
+
+/// What went wrong while building or running a system.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CosimError {
+    /// A bad system or experiment description: unknown names, type or causality mismatches,
+    /// bad values, a bad time grid.
+    #[error("{0}")]
+    Config(String),
+    /// A component refused a call.
+    #[error("{component}: {call} failed at t = {time} s: {message}")]
+    Component {
+        component: String,
+        call: &'static str,
+        time: f64,
+        message: String,
+    },
+}
+
+fn config(message: impl Into<String>) -> CosimError {
+    CosimError::Config(message.into())
+}
+
+/// A failed run: the error, and the rows recorded before it (boxed by [`System::run`]: the
+/// recording makes it large).
+#[derive(Debug)]
+pub struct RunError {
+    pub error: CosimError,
+    pub recording: Recording,
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// The time grid of a run: `t_n = start + n·step` for `n = 0..=steps`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Experiment {
+    start: f64,
+    step: f64,
+    steps: u64,
+    output_every: u64,
+}
+
+/// How far from a whole number of steps `(stop − start) / step` may be, relative.
+pub const STEP_COUNT_TOLERANCE: f64 = 1e-9;
+
+impl Experiment {
+    /// From `start` to `stop` in steps of `step`; `stop − start` must be a whole number of
+    /// steps (within [`STEP_COUNT_TOLERANCE`] relative), so that the last step ends at `stop`.
+    pub fn new(start: f64, stop: f64, step: f64) -> Result<Experiment, CosimError> {
+        let count = Self::count(start, stop, step)?;
+        let steps = count.round();
+        if (count - steps).abs() > STEP_COUNT_TOLERANCE * count.max(1.0) {
+            return Err(config(format!(
+                "the stop time {stop} s is not a whole number of {step} s steps after the start \
+                 {start} s ({count} steps)"
+            )));
+        }
+        Self::with_steps(start, step, steps)
+    }
+
+    /// From `start` in steps of `step` up to the last whole step not after `stop`.
+    pub fn up_to(start: f64, stop: f64, step: f64) -> Result<Experiment, CosimError> {
+        let count = Self::count(start, stop, step)?;
+        Self::with_steps(start, step, (count * (1.0 + STEP_COUNT_TOLERANCE)).floor())
+    }
+
+    fn count(start: f64, stop: f64, step: f64) -> Result<f64, CosimError> {
+        if !start.is_finite() || !stop.is_finite() {
+            return Err(config(format!(
+                "start {start} s and stop {stop} s must be finite"
+            )));
+        }
+        if !(step.is_finite() && step > 0.0) {
+            return Err(config(format!(
+                "the step must be a positive number of seconds, got {step}"
+            )));
+        }
+        if stop <= start {
+            return Err(config(format!(
+                "the stop time {stop} s must be after the start time {start} s"
+            )));
+        }
+        Ok((stop - start) / step)
+    }
+
+    fn with_steps(start: f64, step: f64, steps: f64) -> Result<Experiment, CosimError> {
+        if steps < 1.0 {
+            return Err(config(format!(
+                "the step {step} s is longer than the time to simulate"
+            )));
+        }
+        if steps > 1e12 {
+            return Err(config(format!("{steps} steps of {step} s are too many")));
+        }
+        Ok(Experiment {
+            start,
+            step,
+            steps: steps as u64,
+            output_every: 1,
+        })
+    }
+
+    /// Record every `interval` seconds instead of every step; `interval` must be a whole
+    /// number of steps.
+    pub fn with_output_interval(mut self, interval: f64) -> Result<Experiment, CosimError> {
+        let ratio = interval / self.step;
+        let every = ratio.round();
+        if !(interval.is_finite() && every >= 1.0)
+            || (ratio - every).abs() > STEP_COUNT_TOLERANCE * every
+        {
+            return Err(config(format!(
+                "the output interval {interval} s is not a whole number of {} s steps",
+                self.step
+            )));
+        }
+        self.output_every = every as u64;
+        Ok(self)
+    }
+
+    pub fn start(&self) -> f64 {
+        self.start
+    }
+
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The time of the last communication point, `start + steps·step`.
+    pub fn stop(&self) -> f64 {
+        self.time(self.steps)
+    }
+
+    /// Steps between recorded rows.
+    pub fn output_every(&self) -> u64 {
+        self.output_every
+    }
+
+    /// Communication point `n`: computed, never accumulated, so that it carries no drift.
+    #[inline]
+    pub fn time(&self, n: u64) -> f64 {
+        self.start + n as f64 * self.step
+    }
+
+    /// Rows a run records: `t_0`, every `output_every`-th step, and the last step.
+    pub fn rows(&self) -> usize {
+        (self.steps / self.output_every) as usize + 2
+    }
+}
+
+/// A component's variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VariableRef {
+    pub component: usize,
+    pub variable: usize,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Connection {
+    from: VariableRef,
+    to: VariableRef,
+}
+
+/// Components, connections, start values and recorded variables. Variables are named
+/// `<component>.<variable>`: a component's name has no dot, its variables' names may.
+#[derive(Default)]
+pub struct System {
+    components: Vec<Box<dyn Component>>,
+    connections: Vec<Connection>,
+    start_values: Vec<(VariableRef, Value)>,
+    recorded: Vec<VariableRef>,
+}
+
+impl System {
+    pub fn new() -> System {
+        System::default()
+    }
+
+    /// Add a component; components step in the order they are added. Its index.
+    pub fn add(&mut self, component: Box<dyn Component>) -> Result<usize, CosimError> {
+        let name = component.name();
+        if name.is_empty() || name.contains('.') || name.contains(char::is_whitespace) {
+            return Err(config(format!(
+                "component name `{name}` must be non-empty, without dots or spaces"
+            )));
+        }
+        if self.component_index(name).is_some() {
+            return Err(config(format!(
+                "there is already a component named `{name}`"
+            )));
+        }
+        self.components.push(component);
+        Ok(self.components.len() - 1)
+    }
+
+    pub fn component_names(&self) -> impl Iterator<Item = &str> {
+        self.components.iter().map(|c| c.name())
+    }
+
+    pub fn component_index(&self, name: &str) -> Option<usize> {
+        self.components.iter().position(|c| c.name() == name)
+    }
+
+    pub fn components(&self) -> &[Box<dyn Component>] {
+        &self.components
+    }
+
+    /// `component.variable` → the variable, or an error suggesting the closest name.
+    pub fn resolve(&self, qualified: &str) -> Result<VariableRef, CosimError> {
+        let Some((component_name, variable_name)) = qualified.split_once('.') else {
+            return Err(config(format!(
+                "`{qualified}` is not a `component.variable` name (components: {})",
+                self.component_names().collect::<Vec<_>>().join(", ")
+            )));
+        };
+        let Some(component) = self.component_index(component_name) else {
+            return Err(config(format!(
+                "unknown component `{component_name}` in `{qualified}`{} (components: {})",
+                did_you_mean(component_name, self.component_names()),
+                self.component_names().collect::<Vec<_>>().join(", ")
+            )));
+        };
+        let variables = self.components[component].variables();
+        match variables.iter().position(|v| v.name == variable_name) {
+            Some(variable) => Ok(VariableRef {
+                component,
+                variable,
+            }),
+            None => {
+                let closest =
+                    did_you_mean(variable_name, variables.iter().map(|v| v.name.as_str()));
+                let closest = closest.replacen('`', &format!("`{component_name}."), 1);
+                Err(config(format!("unknown variable `{qualified}`{closest}")))
+            }
+        }
+    }
+
+    pub fn variable(&self, r: VariableRef) -> &Variable {
+        &self.components[r.component].variables()[r.variable]
+    }
+
+    pub fn qualified_name(&self, r: VariableRef) -> String {
+        format!(
+            "{}.{}",
+            self.components[r.component].name(),
+            self.variable(r).name
+        )
+    }
+
+    /// Connect an output to an input (or a tunable parameter) of the same type. Each
+    /// destination has at most one source.
+    pub fn connect(&mut self, from: &str, to: &str) -> Result<(), CosimError> {
+        let (source, destination) = (self.resolve(from)?, self.resolve(to)?);
+        let (a, b) = (self.variable(source), self.variable(destination));
+        let refuse = |why: String| config(format!("cannot connect `{from}` → `{to}`: {why}"));
+        if a.causality != Causality::Output {
+            return Err(refuse(format!(
+                "`{from}` is {} {}, not an output",
+                article(a.causality),
+                a.causality
+            )));
+        }
+        let tunable_parameter =
+            b.causality == Causality::Parameter && b.variability == Variability::Tunable;
+        if b.causality != Causality::Input && !tunable_parameter {
+            return Err(refuse(format!(
+                "`{to}` is a {} {}; the destination must be an input or a tunable parameter",
+                b.variability, b.causality
+            )));
+        }
+        if a.ty != b.ty {
+            return Err(refuse(format!(
+                "`{from}` is {} but `{to}` is {}",
+                a.ty, b.ty
+            )));
+        }
+        if !a.ty.is_numeric() {
+            return Err(refuse(format!("{} variables are not exchanged", a.ty)));
+        }
+        if let Some(existing) = self.connections.iter().find(|c| c.to == destination) {
+            return Err(refuse(format!(
+                "`{to}` is already connected from `{}`",
+                self.qualified_name(existing.from)
+            )));
+        }
+        self.connections.push(Connection {
+            from: source,
+            to: destination,
+        });
+        Ok(())
+    }
+
+    /// Set a start value or parameter, applied before initialization. A later call for the same
+    /// variable replaces the earlier value.
+    pub fn set(&mut self, qualified: &str, value: Value) -> Result<(), CosimError> {
+        let r = self.resolve(qualified)?;
+        let v = self.variable(r);
+        let settable = matches!(v.causality, Causality::Parameter | Causality::Input)
+            && v.variability != Variability::Constant;
+        if !settable {
+            return Err(config(format!(
+                "cannot set `{qualified}`: it is a {} {} (only parameters and inputs take values)",
+                v.variability, v.causality
+            )));
+        }
+        if !value.fits(v.ty) {
+            return Err(config(format!(
+                "cannot set `{qualified}` ({}) to a {} value",
+                v.ty,
+                value.type_name()
+            )));
+        }
+        self.start_values.retain(|(existing, _)| *existing != r);
+        self.start_values.push((r, value));
+        Ok(())
+    }
+
+    /// [`set`](System::set) with the value parsed as the variable's type.
+    pub fn set_text(&mut self, qualified: &str, text: &str) -> Result<(), CosimError> {
+        let r = self.resolve(qualified)?;
+        let ty = self.variable(r).ty;
+        let value = Value::parse(ty, text)
+            .map_err(|why| config(format!("bad value for `{qualified}` ({ty}): {why}")))?;
+        self.set(qualified, value)
+    }
+
+    /// Record `component.variable` (any numeric variable) at every output step.
+    pub fn record(&mut self, qualified: &str) -> Result<(), CosimError> {
+        let r = self.resolve(qualified)?;
+        let ty = self.variable(r).ty;
+        if !ty.is_numeric() {
+            return Err(config(format!(
+                "cannot record `{qualified}`: {ty} variables are not recorded"
+            )));
+        }
+        if !self.recorded.contains(&r) {
+            self.recorded.push(r);
+        }
+        Ok(())
+    }
+
+    /// Names of the recorded variables, in column order.
+    pub fn recorded_names(&self) -> Vec<String> {
+        self.recorded
+            .iter()
+            .map(|&r| self.qualified_name(r))
+            .collect()
+    }
+
+    /// Initialize and run every component over `experiment`, then terminate them. The system
+    /// is consumed: whatever happens, the components are dropped (freed) before this returns.
+    pub fn run(self, experiment: &Experiment) -> Result<Recording, Box<RunError>> {
+        let names = self.recorded_names();
+        let mut recording = Recording::new(names);
+        let mut run = match Run::plan(self) {
+            Ok(run) => run,
+            Err(error) => return Err(Box::new(RunError { error, recording })),
+        };
+        recording.reserve(experiment.rows());
+        match run.execute(experiment, &mut recording) {
+            Ok(()) => Ok(recording),
+            Err(error) => Err(Box::new(RunError { error, recording })),
+        }
+    }
+}
+
+fn article(c: Causality) -> &'static str {
+    match c {
+        Causality::Input | Causality::Output | Causality::Independent => "an",
+        _ => "a",
+    }
+}
+
+/// One value copied from an output buffer into an input buffer each step.
+#[derive(Clone, Copy, Debug)]
+struct Transfer {
+    lane: Lane,
+    from_component: usize,
+    from_slot: usize,
+    to_slot: usize,
+}
+
+/// A recorded column: where its value is found in the output buffers.
+#[derive(Clone, Copy, Debug)]
+struct Column {
+    component: usize,
+    lane: Lane,
+    slot: usize,
+}
+
+/// A system resolved into index arrays, so that a step does no lookup, string work or
+/// allocation.
+struct Run {
+    components: Vec<Box<dyn Component>>,
+    start_values: Vec<(VariableRef, Value)>,
+    /// Per component: the variables it gets set each step, and their values.
+    inputs: Vec<Values>,
+    set_lists: Vec<Exchange>,
+    /// Per component: the variables read from it each step, and their values.
+    outputs: Vec<Values>,
+    get_lists: Vec<Exchange>,
+    /// Per destination component: the copies feeding its inputs.
+    copies: Vec<Vec<Transfer>>,
+    columns: Vec<Column>,
+    /// Stepped components in Gauss-Seidel order, and the sources.
+    stepped: Vec<usize>,
+    sources: Vec<usize>,
+    row: Vec<f64>,
+}
+
+impl Run {
+    fn plan(system: System) -> Result<Run, CosimError> {
+        let n = system.components.len();
+        let mut set_lists = vec![Exchange::default(); n];
+        let mut get_lists = vec![Exchange::default(); n];
+        let mut copies = vec![Vec::new(); n];
+        let lane_of = |r: VariableRef| {
+            let v = system.variable(r);
+            v.ty.lane().ok_or_else(|| {
+                config(format!(
+                    "`{}` ({}) cannot be exchanged",
+                    system.qualified_name(r),
+                    v.ty
+                ))
+            })
+        };
+        for c in &system.connections {
+            let lane = lane_of(c.from)?;
+            if system.components[c.to.component].role() == Role::Source {
+                return Err(config(format!(
+                    "`{}` belongs to a source, which takes no inputs",
+                    system.qualified_name(c.to)
+                )));
+            }
+            let from_slot = get_lists[c.from.component].slot(lane, c.from.variable);
+            let to_slot = set_lists[c.to.component].slot(lane, c.to.variable);
+            copies[c.to.component].push(Transfer {
+                lane,
+                from_component: c.from.component,
+                from_slot,
+                to_slot,
+            });
+        }
+        let mut columns = Vec::with_capacity(system.recorded.len());
+        for &r in &system.recorded {
+            let lane = lane_of(r)?;
+            let slot = get_lists[r.component].slot(lane, r.variable);
+            columns.push(Column {
+                component: r.component,
+                lane,
+                slot,
+            });
+        }
+        let (sources, stepped) = (0..n).partition(|&i| system.components[i].role() == Role::Source);
+        Ok(Run {
+            inputs: set_lists.iter().map(Values::for_exchange).collect(),
+            outputs: get_lists.iter().map(Values::for_exchange).collect(),
+            row: vec![0.0; columns.len()],
+            components: system.components,
+            start_values: system.start_values,
+            set_lists,
+            get_lists,
+            copies,
+            columns,
+            stepped,
+            sources,
+        })
+    }
+
+    fn fail(&self, component: usize, time: f64) -> impl Fn(ComponentError) -> CosimError + '_ {
+        move |e| CosimError::Component {
+            component: self.components[component].name().to_owned(),
+            call: e.call,
+            time,
+            message: e.message,
+        }
+    }
+
+    /// Set `c`'s inputs from the latest outputs it is connected to.
+    #[inline]
+    fn feed(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
+        let inputs = &mut self.inputs[c];
+        for copy in &self.copies[c] {
+            let from = &self.outputs[copy.from_component];
+            match copy.lane {
+                Lane::Real => inputs.real[copy.to_slot] = from.real[copy.from_slot],
+                Lane::Integer => inputs.integer[copy.to_slot] = from.integer[copy.from_slot],
+                Lane::Boolean => inputs.boolean[copy.to_slot] = from.boolean[copy.from_slot],
+            }
+        }
+        if self.set_lists[c].is_empty() {
+            return Ok(());
+        }
+        let result = self.components[c].set_inputs(&self.inputs[c]);
+        result.map_err(self.fail(c, time))
+    }
+
+    #[inline]
+    fn read(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
+        if self.get_lists[c].is_empty() {
+            return Ok(());
+        }
+        let result = self.components[c].get_outputs(&mut self.outputs[c]);
+        result.map_err(self.fail(c, time))
+    }
+
+    /// Evaluate every source at `time`.
+    #[inline]
+    fn sources_at(&mut self, time: f64) -> Result<(), CosimError> {
+        for k in 0..self.sources.len() {
+            let c = self.sources[k];
+            let result = self.components[c].set_time(time);
+            result.map_err(self.fail(c, time))?;
+            self.read(c, time)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn record(&mut self, time: f64, recording: &mut Recording) {
+        for (value, column) in self.row.iter_mut().zip(&self.columns) {
+            *value = self.outputs[column.component].as_real(column.lane, column.slot);
+        }
+        recording.push(time, &self.row);
+    }
+
+    fn execute(
+        &mut self,
+        experiment: &Experiment,
+        recording: &mut Recording,
+    ) -> Result<(), CosimError> {
+        let (start, stop) = (experiment.start(), experiment.stop());
+        self.initialize(start, stop)?;
+        self.record(start, recording);
+        let step = experiment.step();
+        let every = experiment.output_every();
+        for n in 0..experiment.steps() {
+            let time = experiment.time(n);
+            // Sources already hold their values at `time` (evaluated at the end of the last step).
+            for k in 0..self.stepped.len() {
+                let c = self.stepped[k];
+                self.feed(c, time)?;
+                let result = self.components[c].do_step(time, step);
+                result.map_err(self.fail(c, time))?;
+                self.read(c, time + step)?;
+            }
+            let next = experiment.time(n + 1);
+            self.sources_at(next)?;
+            if (n + 1) % every == 0 || n + 1 == experiment.steps() {
+                self.record(next, recording);
+            }
+        }
+        for c in 0..self.components.len() {
+            let result = self.components[c].terminate();
+            result.map_err(self.fail(c, stop))?;
+        }
+        Ok(())
+    }
+
+    /// The standard's order, per component: bind, start values and parameters, setup
+    /// experiment, enter initialization; then inputs in Gauss-Seidel order; then exit
+    /// initialization and read the outputs at `start`.
+    fn initialize(&mut self, start: f64, stop: f64) -> Result<(), CosimError> {
+        let start_values = std::mem::take(&mut self.start_values);
+        for c in 0..self.components.len() {
+            let result = self.components[c].bind(&self.set_lists[c], &self.get_lists[c]);
+            result.map_err(self.fail(c, start))?;
+            for (r, value) in start_values.iter().filter(|(r, _)| r.component == c) {
+                let result = self.components[c].set_value(r.variable, value);
+                result.map_err(self.fail(c, start))?;
+            }
+            let result = self.components[c].setup_experiment(start, stop);
+            result.map_err(self.fail(c, start))?;
+            let result = self.components[c].enter_initialization_mode();
+            result.map_err(self.fail(c, start))?;
+        }
+        self.sources_at(start)?;
+        // Initial outputs first (they depend on parameters only), so every input has a value.
+        for k in 0..self.stepped.len() {
+            self.read(self.stepped[k], start)?;
+        }
+        for k in 0..self.stepped.len() {
+            let c = self.stepped[k];
+            self.feed(c, start)?;
+            self.read(c, start)?;
+        }
+        for c in 0..self.components.len() {
+            let result = self.components[c].exit_initialization_mode();
+            result.map_err(self.fail(c, start))?;
+        }
+        for k in 0..self.stepped.len() {
+            self.read(self.stepped[k], start)?;
+        }
+        Ok(())
+    }
+}
