@@ -57,6 +57,7 @@ unsafe impl Send for Instance {}
 
 /// A saved FMU state (`fmi2FMUstate`), valid only with the instance that made it. Release it
 /// with [`Instance::free_fmu_state`]; a state that is merely dropped stays allocated in the FMU.
+#[derive(Debug)]
 #[must_use = "an FMU state is freed with Instance::free_fmu_state"]
 pub struct FmuState {
     raw: RawFmuState,
@@ -633,6 +634,16 @@ impl Instance {
             status,
             message,
         })
+    }
+}
+
+impl std::fmt::Debug for Instance {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Instance")
+            .field("name", &self.log.instance_name)
+            .field("phase", &self.phase)
+            .field("binary", &self.library.path())
+            .finish_non_exhaustive()
     }
 }
 

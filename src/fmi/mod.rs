@@ -50,6 +50,16 @@ pub struct Fmu {
     files: Arc<Unpacked>,
 }
 
+impl std::fmt::Debug for Fmu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Fmu")
+            .field("label", &self.label)
+            .field("model_name", &self.description.model_name)
+            .field("root", &self.files.root())
+            .finish_non_exhaustive()
+    }
+}
+
 impl Fmu {
     /// Open a `.fmu` archive, or a folder holding an unpacked FMU (used in place, not copied).
     pub fn open(path: &Path) -> Result<Fmu, ImportError> {
