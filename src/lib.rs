@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod backward;
 pub mod cli;
+pub mod compare;
 pub mod cosim;
 pub mod cycle;
 pub mod fmi;
