@@ -616,11 +616,22 @@ fn variable<M: Model>(vr: u32, kind: Kind) -> Result<&'static Variable, Problem>
     };
     if variable.kind != kind {
         return Err(Problem::error(format!(
-            "value reference {vr} is `{}`, a {:?} variable, not a {kind:?}",
-            variable.name, variable.kind
+            "value reference {vr} is `{}`, {} variable, not {}",
+            variable.name,
+            with_article(variable.kind),
+            with_article(kind)
         )));
     }
     Ok(variable)
+}
+
+fn with_article(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Real => "a Real",
+        Kind::Integer => "an Integer",
+        Kind::Boolean => "a Boolean",
+        Kind::String => "a String",
+    }
 }
 
 /// The store slot of a variable: its value reference (references are dense, checked at

@@ -89,14 +89,14 @@ mod tests {
     #[test]
     fn the_three_local_forms_give_the_same_path() {
         for uri in [
-            "file:///tmp/fmu/resources",
-            "file:/tmp/fmu/resources",
-            "file://localhost/tmp/fmu/resources",
-            "FILE:///tmp/fmu/resources",
+            "file:///data/fmu/resources",
+            "file:/data/fmu/resources",
+            "file://localhost/data/fmu/resources",
+            "FILE:///data/fmu/resources",
         ] {
             assert_eq!(
                 resource_dir(uri),
-                Ok(PathBuf::from("/tmp/fmu/resources")),
+                Ok(PathBuf::from("/data/fmu/resources")),
                 "{uri}"
             );
         }
@@ -105,8 +105,8 @@ mod tests {
     #[test]
     fn percent_escapes_are_decoded() {
         assert_eq!(
-            resource_dir("file:///tmp/my%20fmu/r%C3%A9sources/"),
-            Ok(PathBuf::from("/tmp/my fmu/résources/"))
+            resource_dir("file:///data/my%20fmu/r%C3%A9sources/"),
+            Ok(PathBuf::from("/data/my fmu/résources/"))
         );
         // A literal `%` is written `%25`.
         assert_eq!(resource_dir("file:/a%25b"), Ok(PathBuf::from("/a%b")));
@@ -124,13 +124,13 @@ mod tests {
     fn other_forms_are_refused_with_a_reason() {
         let cases = [
             ("http://example.com/resources", "not a file: URI"),
-            ("/tmp/resources", "not a file: URI"),
+            ("/data/resources", "not a file: URI"),
             ("", "not a file: URI"),
             ("file://server/share", "host `server`"),
             ("file:relative/dir", "not an absolute path"),
-            ("file:///tmp/bad%2", "invalid % escape"),
-            ("file:///tmp/bad%zz", "invalid % escape"),
-            ("file:///tmp/%ff", "not UTF-8"),
+            ("file:///data/bad%2", "invalid % escape"),
+            ("file:///data/bad%zz", "invalid % escape"),
+            ("file:///data/%ff", "not UTF-8"),
         ];
         for (uri, reason) in cases {
             let error = resource_dir(uri).expect_err(uri);

@@ -234,7 +234,7 @@ fn real_variadic_logger_receives_messages_verbatim() {
             c"%s%n%d".as_ptr(),
             fmi2CoSimulation,
             guid.as_ptr(),
-            c"file:///tmp".as_ptr(),
+            c"file:///data".as_ptr(),
             &functions,
             fmi2False,
             fmi2True,

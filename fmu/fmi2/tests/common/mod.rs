@@ -32,6 +32,7 @@ pub const STEPS: u32 = 9;
 pub const FAIL_MODE: u32 = 10;
 pub const RATE: u32 = 11;
 pub const LABEL_OUT: u32 = 12;
+pub const RESOURCE_DIR: u32 = 13;
 
 /// Values of `failMode`.
 pub const FAIL_NONE: i32 = 0;
@@ -78,7 +79,7 @@ static UNITS: [Unit; 3] = [
     },
 ];
 
-pub static VARIABLES: [Variable; 13] = [
+pub static VARIABLES: [Variable; 14] = [
     Variable {
         unit: Some("s"),
         ..Variable::new(
@@ -207,6 +208,14 @@ pub static VARIABLES: [Variable; 13] = [
         V::Discrete,
         "The label, echoed",
     ),
+    Variable::new(
+        "test.resourceDir",
+        RESOURCE_DIR,
+        K::String,
+        C::Output,
+        V::Discrete,
+        "The resource folder fmi2Instantiate gave the model (empty for none)",
+    ),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -228,8 +237,8 @@ pub static INFO: ModelInfo = ModelInfo {
 pub struct TestModel {
     y: f64,
     steps: i32,
-    /// Where fmi2Instantiate pointed the resources (checked by the tests).
-    pub resource_dir: Option<PathBuf>,
+    /// Where fmi2Instantiate pointed the resources (output `test.resourceDir`).
+    resource_dir: Option<PathBuf>,
 }
 
 impl TestModel {
@@ -238,6 +247,11 @@ impl TestModel {
         store.integer[STEPS as usize] = self.steps;
         store.real[RATE as usize] = 1.0 / store.real[TAU as usize];
         store.string[LABEL_OUT as usize] = store.string[LABEL as usize].clone();
+        store.string[RESOURCE_DIR as usize] = self
+            .resource_dir
+            .as_ref()
+            .map(|dir| dir.display().to_string())
+            .unwrap_or_default();
     }
 }
 
@@ -396,7 +410,7 @@ impl Default for Args {
             name: Some(c"lag1".to_owned()),
             fmu_type: fmi2CoSimulation,
             guid: Some(guid()),
-            resources: Some(c"file:///tmp/lag/resources".to_owned()),
+            resources: Some(c"file:///data/lag/resources".to_owned()),
             logging_on: true,
             logger: recording_logger(),
         }
