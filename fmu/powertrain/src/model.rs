@@ -1,0 +1,208 @@
+//! `Powertrain`: the plant as an FMI model. `initialize` builds the plant from the vehicle data
+//! and the parameters and sets the initial state; `do_step` holds the inputs over the step,
+//! integrates (see [`crate::plant`]) and writes the outputs.
+
+use std::path::{Path, PathBuf};
+
+use fmi2::{Failure, Log, LogLevel, ModelInfo, Store};
+use serde::{Deserialize, Serialize};
+use vehicle::body::RoadConditions;
+
+use crate::parameters::{self, Settings};
+use crate::plant::{Inputs, Plant, State, state};
+use crate::variables::{MODEL_INFO, vr};
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Powertrain {
+    resource_dir: Option<PathBuf>,
+    running: Option<Running>,
+}
+
+/// What exists after initialization.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct Running {
+    plant: Plant,
+    settings: Settings,
+    state: State,
+    /// Road conditions for the last (grade, wind) seen: the trigonometry runs only on a change.
+    road_inputs: (f64, f64),
+    #[serde(skip, default)]
+    road: Option<RoadConditions>,
+}
+
+fn finite_input(store: &Store, value_reference: u32, name: &str) -> Result<f64, String> {
+    let value = store.real[value_reference as usize];
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(format!("{name} = {value}: must be finite"))
+    }
+}
+
+fn gear_input(store: &Store, plant: &Plant) -> Result<usize, String> {
+    let gear = store.integer[vr::GEAR_COMMAND as usize];
+    let gears = plant.transmission.gear_count();
+    usize::try_from(gear)
+        .ok()
+        .filter(|&g| g <= gears)
+        .ok_or_else(|| {
+            format!("transmission.gearCommand = {gear}: the gearbox has 0 (neutral) to {gears}")
+        })
+}
+
+impl Running {
+    fn road(&mut self, grade: f64, wind: f64) -> RoadConditions {
+        match self.road {
+            Some(road) if self.road_inputs == (grade, wind) => road,
+            _ => {
+                let road = self.plant.body.road_conditions(grade, wind);
+                self.road = Some(road);
+                self.road_inputs = (grade, wind);
+                road
+            }
+        }
+    }
+
+    fn inputs(&mut self, store: &Store) -> Result<Inputs, String> {
+        let engine_torque_command_nm =
+            finite_input(store, vr::ENGINE_TORQUE_COMMAND, "engine.torqueCommand")?;
+        let brake_torque_command_nm =
+            finite_input(store, vr::BRAKE_TORQUE_COMMAND, "brake.torqueCommand")?;
+        let grade = finite_input(store, vr::ROAD_GRADE, "road.grade")?;
+        let wind = finite_input(store, vr::WIND_SPEED, "road.windSpeed")?;
+        Ok(Inputs {
+            engine_torque_command_nm,
+            gear: gear_input(store, &self.plant)?,
+            brake_torque_command_nm,
+            road: self.road(grade, wind),
+        })
+    }
+
+    fn write_outputs(&self, store: &mut Store, u: &Inputs) {
+        let x = &self.state;
+        let (_, s) = self.plant.rates(x, u);
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        let real = &mut store.real;
+        let mut set = |value_reference: u32, value: f64| real[value_reference as usize] = value;
+        set(vr::VEHICLE_SPEED, speed);
+        set(vr::VEHICLE_ACCELERATION, s.acceleration_m_s2);
+        set(vr::VEHICLE_DISTANCE, x[state::DISTANCE]);
+        set(vr::ENGINE_SPEED, engine_speed);
+        set(vr::ENGINE_TORQUE, s.engine_torque_nm);
+        set(vr::ENGINE_POWER, s.engine_torque_nm * engine_speed);
+        set(vr::ENGINE_FUEL_RATE, s.fuel_rate_g_per_s);
+        set(vr::ENGINE_FUEL_MASS, x[state::FUEL_MASS]);
+        set(vr::TRANSMISSION_INPUT_SPEED, s.turbine_speed_rad_s);
+        set(
+            vr::TRANSMISSION_OUTPUT_SPEED,
+            s.transmission_output_speed_rad_s,
+        );
+        set(vr::CONVERTER_SPEED_RATIO, s.speed_ratio);
+        set(vr::CONVERTER_TURBINE_TORQUE, s.turbine_torque_nm);
+        set(vr::WHEEL_SPEED, s.wheel_speed_rad_s);
+        set(vr::WHEEL_TRACTIVE_FORCE, s.tractive_force_n);
+        set(
+            vr::ENERGY_FUEL,
+            x[state::FUEL_MASS] * self.plant.engine.fuel_lhv_j_per_g(),
+        );
+        set(vr::ENERGY_ENGINE, x[state::ENGINE_WORK]);
+        set(vr::ENERGY_ENGINE_LOSS, x[state::ENGINE_LOSS]);
+        set(
+            vr::ENERGY_ENGINE_INERTIA,
+            0.5 * self.plant.engine.inertia_kg_m2() * engine_speed * engine_speed,
+        );
+        set(vr::ENERGY_CONVERTER_LOSS, x[state::CONVERTER_LOSS]);
+        set(vr::ENERGY_TRANSMISSION_LOSS, x[state::TRANSMISSION_LOSS]);
+        set(vr::ENERGY_DIFFERENTIAL_LOSS, x[state::DIFFERENTIAL_LOSS]);
+        set(vr::ENERGY_TIRE_SLIP_LOSS, x[state::TIRE_SLIP_LOSS]);
+        set(vr::ENERGY_WHEEL, x[state::WHEEL_WORK]);
+        set(vr::ENERGY_WHEEL_TRACTION, x[state::WHEEL_TRACTION_WORK]);
+        set(vr::ENERGY_BRAKE, x[state::BRAKE]);
+        set(vr::ENERGY_AERO, x[state::AERO]);
+        set(vr::ENERGY_ROLLING, x[state::ROLLING]);
+        set(vr::ENERGY_GRADE, x[state::GRADE]);
+        set(vr::ENERGY_KINETIC, self.plant.body.kinetic_energy_j(speed));
+        // Gear changes are immediate: the engaged gear is the command.
+        store.integer[vr::GEAR as usize] = u.gear as i32;
+    }
+}
+
+impl Powertrain {
+    /// A model that is not yet initialized; `resource_dir` is where relative vehicle files are
+    /// looked up first.
+    pub fn new(resource_dir: Option<&Path>) -> Powertrain {
+        Powertrain {
+            resource_dir: resource_dir.map(Path::to_path_buf),
+            running: None,
+        }
+    }
+
+    /// The current state vector (after initialization).
+    pub fn state(&self) -> Option<&State> {
+        self.running.as_ref().map(|r| &r.state)
+    }
+
+    /// The assembled plant (after initialization).
+    pub fn plant(&self) -> Option<&Plant> {
+        self.running.as_ref().map(|r| &r.plant)
+    }
+}
+
+impl fmi2::Model for Powertrain {
+    fn info() -> &'static ModelInfo {
+        &MODEL_INFO
+    }
+
+    fn instantiate(resource_dir: Option<&Path>) -> Result<Self, String> {
+        Ok(Powertrain::new(resource_dir))
+    }
+
+    fn initialize(
+        &mut self,
+        store: &mut Store,
+        _start_time: f64,
+        log: &dyn Log,
+    ) -> Result<(), String> {
+        let data = parameters::vehicle_data(store, self.resource_dir.as_deref())?;
+        let settings = parameters::settings(store)?;
+        let plant = Plant::new(&data, settings.fuel_cutoff).map_err(|e| e.to_string())?;
+        let mut running = Running {
+            state: State::zeros(),
+            plant,
+            settings,
+            road_inputs: (0.0, 0.0),
+            road: None,
+        };
+        let inputs = running.inputs(store)?;
+        running.state = running
+            .plant
+            .initial_state(settings.initial_speed_m_s, inputs.gear);
+        running.write_outputs(store, &inputs);
+        log.log(LogLevel::Info, &format!("vehicle: {}", data.name));
+        self.running = Some(running);
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        _time: f64,
+        step: f64,
+        _log: &dyn Log,
+    ) -> Result<(), Failure> {
+        let running = self
+            .running
+            .as_mut()
+            .ok_or_else(|| Failure::Error("doStep before initialization".to_string()))?;
+        let inputs = running.inputs(store).map_err(Failure::Error)?;
+        running.state = running.plant.advance(
+            &running.state,
+            &inputs,
+            step,
+            running.settings.solver_step_s,
+        );
+        running.write_outputs(store, &inputs);
+        Ok(())
+    }
+}

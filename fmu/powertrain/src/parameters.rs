@@ -1,0 +1,240 @@
+//! From the variable store to the vehicle data the plant is built from: the vehicle file (or
+//! the built-in reference) first, then every scalar parameter the importer has set on top.
+//! Parameters left at their start value take the file's figure, and the figure in use is
+//! written back to the store, so reading a parameter tells what the plant runs with.
+
+use std::path::{Path, PathBuf};
+
+use fmi2::Store;
+use vehicle::data::VehicleData;
+use vehicle::units::RAD_PER_S_PER_RPM;
+
+use crate::variables::{VARIABLES, vr};
+
+/// One Real parameter that stands for a field of the vehicle data.
+pub struct Binding {
+    pub value_reference: u32,
+    /// The data field's path, as the data's errors name it.
+    pub data_field: &'static str,
+    /// The parameter's SI value = data value x this (rpm data, rad/s parameters).
+    pub si_per_data_unit: f64,
+    /// `None` when the data has no such field (a gear the file's gearbox lacks).
+    pub read: fn(&VehicleData) -> Option<f64>,
+    pub write: fn(&mut VehicleData) -> Option<&mut f64>,
+}
+
+macro_rules! binding {
+    ($vr:expr, $field:literal, $scale:expr, |$d:ident| $($path:tt)+) => {
+        Binding {
+            value_reference: $vr,
+            data_field: $field,
+            si_per_data_unit: $scale,
+            read: |$d: &VehicleData| Some($($path)+),
+            write: |$d: &mut VehicleData| Some(&mut $($path)+),
+        }
+    };
+}
+
+macro_rules! gear_binding {
+    ($vr:expr, $field:literal, $index:literal) => {
+        Binding {
+            value_reference: $vr,
+            data_field: $field,
+            si_per_data_unit: 1.0,
+            read: |d: &VehicleData| d.transmission.gear_ratios.get($index).copied(),
+            write: |d: &mut VehicleData| d.transmission.gear_ratios.get_mut($index),
+        }
+    };
+}
+
+pub static BINDINGS: &[Binding] = &[
+    binding!(vr::VEHICLE_MASS, "body.mass_kg", 1.0, |d| d.body.mass_kg),
+    binding!(vr::DRAG_COEFFICIENT, "body.drag_coefficient", 1.0, |d| d
+        .body
+        .drag_coefficient),
+    binding!(vr::FRONTAL_AREA, "body.frontal_area_m2", 1.0, |d| d
+        .body
+        .frontal_area_m2),
+    binding!(
+        vr::ROLLING_RESISTANCE,
+        "body.rolling_resistance_coefficient",
+        1.0,
+        |d| d.body.rolling_resistance_coefficient
+    ),
+    binding!(vr::AIR_DENSITY, "body.air_density_kg_per_m3", 1.0, |d| d
+        .body
+        .air_density_kg_per_m3),
+    binding!(vr::GRAVITY, "body.gravity_m_per_s2", 1.0, |d| d
+        .body
+        .gravity_m_per_s2),
+    binding!(vr::WHEEL_RADIUS, "wheel.radius_m", 1.0, |d| d
+        .wheel
+        .radius_m),
+    binding!(
+        vr::TIRE_ROAD_FRICTION,
+        "wheel.tire_road_friction",
+        1.0,
+        |d| d.wheel.tire_road_friction
+    ),
+    binding!(
+        vr::BRAKE_MAX_TORQUE,
+        "wheel.max_brake_torque_nm",
+        1.0,
+        |d| d.wheel.max_brake_torque_nm
+    ),
+    binding!(vr::DIFFERENTIAL_RATIO, "differential.ratio", 1.0, |d| d
+        .differential
+        .ratio),
+    binding!(
+        vr::DIFFERENTIAL_EFFICIENCY,
+        "differential.efficiency",
+        1.0,
+        |d| d.differential.efficiency
+    ),
+    gear_binding!(vr::GEAR_RATIO_1, "transmission.gear_ratios[0]", 0),
+    gear_binding!(vr::GEAR_RATIO_2, "transmission.gear_ratios[1]", 1),
+    gear_binding!(vr::GEAR_RATIO_3, "transmission.gear_ratios[2]", 2),
+    gear_binding!(vr::GEAR_RATIO_4, "transmission.gear_ratios[3]", 3),
+    binding!(
+        vr::TRANSMISSION_EFFICIENCY,
+        "transmission.efficiency",
+        1.0,
+        |d| d.transmission.efficiency
+    ),
+    binding!(vr::ENGINE_INERTIA, "engine.inertia_kg_m2", 1.0, |d| d
+        .engine
+        .inertia_kg_m2),
+    binding!(
+        vr::ENGINE_IDLE_SPEED,
+        "engine.idle_speed_rpm",
+        RAD_PER_S_PER_RPM,
+        |d| d.engine.idle_speed_rpm
+    ),
+    binding!(
+        vr::ENGINE_MAX_SPEED,
+        "engine.max_speed_rpm",
+        RAD_PER_S_PER_RPM,
+        |d| d.engine.max_speed_rpm
+    ),
+    binding!(
+        vr::ENGINE_IDLE_FUEL_RATE,
+        "engine.idle_fuel_rate_g_per_s",
+        1.0,
+        |d| d.engine.idle_fuel_rate_g_per_s
+    ),
+    binding!(
+        vr::ENGINE_FUEL_CUTOFF_SPEED,
+        "engine.fuel_cutoff_above_rpm",
+        RAD_PER_S_PER_RPM,
+        |d| d.engine.fuel_cutoff_above_rpm
+    ),
+];
+
+fn name_of(value_reference: u32) -> &'static str {
+    VARIABLES[value_reference as usize].name
+}
+
+/// The vehicle file named by `vehicle.file`: relative paths are looked up in the FMU's
+/// resources folder first, then taken as they are (relative to the working directory).
+fn resolve_vehicle_file(file: &str, resource_dir: Option<&Path>) -> PathBuf {
+    let path = PathBuf::from(file);
+    if path.is_relative()
+        && let Some(in_resources) = resource_dir.map(|dir| dir.join(&path))
+        && in_resources.exists()
+    {
+        return in_resources;
+    }
+    path
+}
+
+fn base_vehicle(store: &Store, resource_dir: Option<&Path>) -> Result<VehicleData, String> {
+    let file = store.string[vr::VEHICLE_FILE as usize].trim();
+    if file.is_empty() {
+        return Ok(VehicleData::reference());
+    }
+    let path = resolve_vehicle_file(file, resource_dir);
+    // The file is validated alone first, so its own errors name the file.
+    VehicleData::from_path(&path).map_err(|e| format!("vehicle.file: {e}"))
+}
+
+fn apply_assigned_parameters(store: &Store, data: &mut VehicleData) -> Result<(), String> {
+    for binding in BINDINGS {
+        let vr = binding.value_reference as usize;
+        if !store.assigned[vr] {
+            continue;
+        }
+        let gears = data.transmission.gear_ratios.len();
+        let field = (binding.write)(data).ok_or_else(|| {
+            format!(
+                "{} is set, but the vehicle has only {gears} gears",
+                name_of(binding.value_reference),
+            )
+        })?;
+        *field = store.real[vr] / binding.si_per_data_unit;
+    }
+    Ok(())
+}
+
+/// The error of an invalid parameter names the parameter, not only the data field: the first
+/// set parameter whose data field the message mentions.
+fn name_the_parameter(store: &Store, error: vehicle::data::DataError) -> String {
+    let message = error.to_string();
+    let assigned = BINDINGS
+        .iter()
+        .find(|b| store.assigned[b.value_reference as usize] && message.contains(b.data_field));
+    match assigned {
+        Some(b) => format!(
+            "parameter {} = {}: {message}",
+            name_of(b.value_reference),
+            store.real[b.value_reference as usize]
+        ),
+        None => message,
+    }
+}
+
+/// Writes the figures in use back into the parameters' slots.
+fn write_back(store: &mut Store, data: &VehicleData) {
+    for binding in BINDINGS {
+        if let Some(value) = (binding.read)(data) {
+            store.real[binding.value_reference as usize] = value * binding.si_per_data_unit;
+        }
+    }
+}
+
+/// The vehicle the plant runs: file (or reference), then the assigned parameters; validated.
+pub fn vehicle_data(store: &mut Store, resource_dir: Option<&Path>) -> Result<VehicleData, String> {
+    let mut data = base_vehicle(store, resource_dir)?;
+    apply_assigned_parameters(store, &mut data)?;
+    data.validate().map_err(|e| name_the_parameter(store, e))?;
+    write_back(store, &data);
+    Ok(data)
+}
+
+/// Model settings that are not vehicle data.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    pub solver_step_s: f64,
+    pub initial_speed_m_s: f64,
+    pub fuel_cutoff: bool,
+}
+
+pub fn settings(store: &Store) -> Result<Settings, String> {
+    let solver_step_s = store.real[vr::SOLVER_STEP as usize];
+    if !(solver_step_s > 0.0 && solver_step_s <= crate::variables::SOLVER_STEP_MAX_S) {
+        return Err(format!(
+            "solver.step must be in (0, {}] s, got {solver_step_s}",
+            crate::variables::SOLVER_STEP_MAX_S
+        ));
+    }
+    let initial_speed_m_s = store.real[vr::INITIAL_SPEED as usize];
+    if !(initial_speed_m_s.is_finite() && initial_speed_m_s >= 0.0) {
+        return Err(format!(
+            "vehicle.initialSpeed must be >= 0 m/s, got {initial_speed_m_s}"
+        ));
+    }
+    Ok(Settings {
+        solver_step_s,
+        initial_speed_m_s,
+        fuel_cutoff: store.boolean[vr::ENGINE_FUEL_CUTOFF as usize],
+    })
+}

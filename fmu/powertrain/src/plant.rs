@@ -1,0 +1,358 @@
+//! The plant: the vehicle components assembled into one ODE, its integration over a
+//! communication step, and its energy accounting.
+//!
+//! States (an `nalgebra` vector, [`State`]): engine speed, vehicle speed, distance, fuel mass
+//! and the cumulative energies. The equations:
+//!
+//! - Engine and converter pump are one inertia: `J_e dw_e/dt = T_e - T_pump`.
+//! - In gear the converter turbine is tied rigidly to the wheels through the gearbox and the
+//!   differential (`w_turbine = w_wheel i_diff i_gear`; no wheel or driveline inertia in the
+//!   data), so the vehicle equation carries the turbine torque through both gear pairs, each
+//!   losing power in the direction of power flow: `M dv/dt = F_tractive + F_brake + F_rolling +
+//!   F_aero + F_grade` with `F_tractive = T_wheel / r` within the grip.
+//! - Neutral (gear 0) disconnects the turbine from the gearbox; having no inertia of its own it
+//!   turns with the pump, so the converter transmits nothing and loads the engine with nothing.
+//! - A gear change is an instantaneous change of ratio: the turbine speed jumps with it and the
+//!   converter's slip takes up the mismatch.
+//! - The engine cannot stall in the plant: its stall guard (see `vehicle::engine`) adds torque
+//!   below idle speed.
+//! - Brakes are stiction elements (see `vehicle::wheel`): a held car stays at exactly zero
+//!   speed. If a substep would carry the speed through zero, the substep is cut at the crossing
+//!   (linear estimate of its time), the speed set to exactly zero (the tiny kinetic energy left
+//!   is booked as brake energy, so the balance still closes), and the rest of the substep starts
+//!   from standstill, where the stiction decides whether the car stays or breaks away.
+//!
+//! The energy integrals are states of the same ODE, so every balance closes to round-off: what
+//! the solver's accuracy decides is only how exactly each integral matches the trajectory.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+use vehicle::body::{Body, RoadConditions};
+use vehicle::data::{DataError, VehicleData};
+use vehicle::differential::Differential;
+use vehicle::engine::Engine;
+use vehicle::torque_converter::TorqueConverter;
+use vehicle::transmission::Transmission;
+use vehicle::wheel::Wheel;
+
+/// Indices of the state vector.
+pub mod state {
+    pub const ENGINE_SPEED: usize = 0;
+    pub const VEHICLE_SPEED: usize = 1;
+    pub const DISTANCE: usize = 2;
+    pub const FUEL_MASS: usize = 3;
+    pub const ENGINE_WORK: usize = 4;
+    pub const ENGINE_LOSS: usize = 5;
+    pub const CONVERTER_LOSS: usize = 6;
+    pub const TRANSMISSION_LOSS: usize = 7;
+    pub const DIFFERENTIAL_LOSS: usize = 8;
+    pub const TIRE_SLIP_LOSS: usize = 9;
+    pub const WHEEL_WORK: usize = 10;
+    pub const WHEEL_TRACTION_WORK: usize = 11;
+    pub const BRAKE: usize = 12;
+    pub const AERO: usize = 13;
+    pub const ROLLING: usize = 14;
+    pub const GRADE: usize = 15;
+    pub const COUNT: usize = 16;
+}
+
+pub type State = SVector<f64, { state::COUNT }>;
+
+/// Inputs, held over a communication step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inputs {
+    pub engine_torque_command_nm: f64,
+    /// 0 neutral, 1..n.
+    pub gear: usize,
+    pub brake_torque_command_nm: f64,
+    pub road: RoadConditions,
+}
+
+/// Everything the outputs need at one state, besides the state itself.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Signals {
+    pub engine_torque_nm: f64,
+    pub fuel_rate_g_per_s: f64,
+    pub pump_torque_nm: f64,
+    pub turbine_torque_nm: f64,
+    pub turbine_speed_rad_s: f64,
+    pub transmission_output_speed_rad_s: f64,
+    pub wheel_speed_rad_s: f64,
+    pub speed_ratio: f64,
+    pub tractive_force_n: f64,
+    pub acceleration_m_s2: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plant {
+    pub engine: Engine,
+    pub converter: TorqueConverter,
+    pub transmission: Transmission,
+    pub differential: Differential,
+    pub wheel: Wheel,
+    pub body: Body,
+}
+
+/// Shaft speeds and torques down the driveline at one state.
+struct Driveline {
+    turbine_speed_rad_s: f64,
+    output_speed_rad_s: f64,
+    wheel_speed_rad_s: f64,
+    pump_torque_nm: f64,
+    turbine_torque_nm: f64,
+    output_torque_nm: f64,
+    wheel_torque_nm: f64,
+}
+
+impl Plant {
+    pub fn new(data: &VehicleData, fuel_cutoff: bool) -> Result<Plant, DataError> {
+        Ok(Plant {
+            engine: Engine::new(&data.engine)?.with_fuel_cutoff(fuel_cutoff),
+            converter: TorqueConverter::new(&data.torque_converter)?,
+            transmission: Transmission::new(&data.transmission)?,
+            differential: Differential::new(&data.differential)?,
+            wheel: Wheel::new(&data.wheel)?,
+            body: Body::new(&data.body)?,
+        })
+    }
+
+    /// The state at the start: the given vehicle speed, the engine at the turbine speed in
+    /// gear (so the converter starts at coupling), at least idle; all integrals zero.
+    pub fn initial_state(&self, vehicle_speed_m_s: f64, gear: usize) -> State {
+        let mut x = State::zeros();
+        x[state::VEHICLE_SPEED] = vehicle_speed_m_s;
+        let wheel_speed = self.wheel.speed_rad_s(vehicle_speed_m_s);
+        let turbine_speed = self.transmission.gearing(gear).map_or(0.0, |g| {
+            g.input_speed(self.differential.gearing.input_speed(wheel_speed))
+        });
+        x[state::ENGINE_SPEED] = turbine_speed.max(self.engine.idle_speed_rad_s());
+        x
+    }
+
+    fn driveline(&self, engine_speed: f64, vehicle_speed: f64, gear: usize) -> Driveline {
+        let wheel_speed = self.wheel.speed_rad_s(vehicle_speed);
+        let output_speed = self.differential.gearing.input_speed(wheel_speed);
+        let Some(gearing) = self.transmission.gearing(gear) else {
+            return Driveline {
+                turbine_speed_rad_s: engine_speed,
+                output_speed_rad_s: output_speed,
+                wheel_speed_rad_s: wheel_speed,
+                pump_torque_nm: 0.0,
+                turbine_torque_nm: 0.0,
+                output_torque_nm: 0.0,
+                wheel_torque_nm: 0.0,
+            };
+        };
+        let turbine_speed = gearing.input_speed(output_speed);
+        let torques = self.converter.torques(engine_speed, turbine_speed);
+        let output_torque = gearing.output_torque(torques.turbine_torque_nm, turbine_speed);
+        Driveline {
+            turbine_speed_rad_s: turbine_speed,
+            output_speed_rad_s: output_speed,
+            wheel_speed_rad_s: wheel_speed,
+            pump_torque_nm: torques.pump_torque_nm,
+            turbine_torque_nm: torques.turbine_torque_nm,
+            output_torque_nm: output_torque,
+            wheel_torque_nm: self.differential.output_torque(output_torque, output_speed),
+        }
+    }
+
+    /// Time derivative of the state, and the signals at that state.
+    #[inline]
+    pub fn rates(&self, x: &State, u: &Inputs) -> (State, Signals) {
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        let engine = self
+            .engine
+            .operate(engine_speed, u.engine_torque_command_nm);
+        let d = self.driveline(engine_speed, speed, u.gear);
+        let forces =
+            self.wheel
+                .forces(speed, d.wheel_torque_nm, u.brake_torque_command_nm, &u.road);
+        let acceleration = forces.net_force_n / self.body.mass_kg;
+        let engine_power = engine.torque_nm * engine_speed;
+        let pump_power = d.pump_torque_nm * engine_speed;
+        let turbine_power = d.turbine_torque_nm * d.turbine_speed_rad_s;
+        let output_power = d.output_torque_nm * d.output_speed_rad_s;
+        let wheel_power = forces.tractive_force_n * speed;
+
+        let mut dx = State::zeros();
+        dx[state::ENGINE_SPEED] = self
+            .engine
+            .acceleration_rad_s2(engine.torque_nm, d.pump_torque_nm);
+        dx[state::VEHICLE_SPEED] = acceleration;
+        dx[state::DISTANCE] = speed;
+        dx[state::FUEL_MASS] = engine.fuel_rate_g_per_s;
+        dx[state::ENGINE_WORK] = engine_power;
+        dx[state::ENGINE_LOSS] =
+            engine.fuel_rate_g_per_s * self.engine.fuel_lhv_j_per_g() - engine_power;
+        dx[state::CONVERTER_LOSS] = pump_power - turbine_power;
+        dx[state::TRANSMISSION_LOSS] = turbine_power - output_power;
+        dx[state::DIFFERENTIAL_LOSS] = output_power - d.wheel_torque_nm * d.wheel_speed_rad_s;
+        dx[state::TIRE_SLIP_LOSS] = forces.slip_force_n * speed;
+        dx[state::WHEEL_WORK] = wheel_power;
+        dx[state::WHEEL_TRACTION_WORK] = wheel_power.max(0.0);
+        dx[state::BRAKE] = -forces.brake_force_n * speed;
+        dx[state::AERO] = -forces.aero_force_n * speed;
+        dx[state::ROLLING] = -forces.rolling_force_n * speed;
+        dx[state::GRADE] = -forces.grade_force_n * speed;
+
+        let signals = Signals {
+            engine_torque_nm: engine.torque_nm,
+            fuel_rate_g_per_s: engine.fuel_rate_g_per_s,
+            pump_torque_nm: d.pump_torque_nm,
+            turbine_torque_nm: d.turbine_torque_nm,
+            turbine_speed_rad_s: d.turbine_speed_rad_s,
+            transmission_output_speed_rad_s: d.output_speed_rad_s,
+            wheel_speed_rad_s: d.wheel_speed_rad_s,
+            speed_ratio: TorqueConverter::speed_ratio(engine_speed, d.turbine_speed_rad_s),
+            tractive_force_n: forces.tractive_force_n,
+            acceleration_m_s2: acceleration,
+        };
+        (dx, signals)
+    }
+
+    #[inline]
+    fn derivative(&self, x: &State, u: &Inputs) -> State {
+        self.rates(x, u).0
+    }
+
+    /// One Bogacki-Shampine (ode3) step of length `h`: three stages, third order.
+    #[inline]
+    fn ode3_step(&self, x: &State, u: &Inputs, h: f64) -> State {
+        let k1 = self.derivative(x, u);
+        let k2 = self.derivative(&(x + k1 * (0.5 * h)), u);
+        let k3 = self.derivative(&(x + k2 * (0.75 * h)), u);
+        x + (k1 * (2.0 / 9.0) + k2 * (1.0 / 3.0) + k3 * (4.0 / 9.0)) * h
+    }
+
+    /// Sets the vehicle speed to exactly zero, booking its remaining kinetic energy as brake
+    /// energy (the friction that stops the car dissipates it).
+    fn stop_at_zero(&self, x: &mut State) {
+        let v = x[state::VEHICLE_SPEED];
+        x[state::BRAKE] += self.body.kinetic_energy_j(v);
+        x[state::VEHICLE_SPEED] = 0.0;
+    }
+
+    /// One substep, never carrying the vehicle speed through zero.
+    fn substep(&self, x: &State, u: &Inputs, h: f64) -> State {
+        let v0 = x[state::VEHICLE_SPEED];
+        let next = self.ode3_step(x, u, h);
+        let v1 = next[state::VEHICLE_SPEED];
+        if v0 == 0.0 || v1 == 0.0 || v0.signum() == v1.signum() {
+            return next;
+        }
+        let to_zero = h * v0 / (v0 - v1);
+        let mut at_zero = self.ode3_step(x, u, to_zero);
+        self.stop_at_zero(&mut at_zero);
+        // From exact standstill the stiction decides: held, or breaking away.
+        self.ode3_step(&at_zero, u, h - to_zero)
+    }
+
+    /// `dw_e/dt` alone (engine torque against the converter pump), for the stiffness estimate.
+    fn engine_speed_rate(&self, engine_speed: f64, vehicle_speed: f64, u: &Inputs) -> f64 {
+        let engine = self
+            .engine
+            .operate(engine_speed, u.engine_torque_command_nm);
+        let pump_torque = match self.transmission.gearing(u.gear) {
+            None => 0.0,
+            Some(gearing) => {
+                let wheel_speed = self.wheel.speed_rad_s(vehicle_speed);
+                let turbine_speed =
+                    gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+                self.converter
+                    .torques(engine_speed, turbine_speed)
+                    .pump_torque_nm
+            }
+        };
+        self.engine
+            .acceleration_rad_s2(engine.torque_nm, pump_torque)
+    }
+
+    /// How fast the engine-speed loop settles, `-d(dw_e/dt)/dw_e` in 1/s (zero if it does not
+    /// decay), by a central difference. The converter's capacity falls steeply near coupling
+    /// (SR 0.94..1) and the rev limiter's ramp is steep, so at high engine speed the loop can
+    /// settle within a few milliseconds.
+    pub fn engine_speed_stiffness(&self, x: &State, u: &Inputs) -> f64 {
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        let delta = 1e-3 * engine_speed.max(10.0);
+        let above = self.engine_speed_rate(engine_speed + delta, speed, u);
+        let below = self.engine_speed_rate((engine_speed - delta).max(0.0), speed, u);
+        let slope = (above - below) / (engine_speed + delta - (engine_speed - delta).max(0.0));
+        (-slope).max(0.0)
+    }
+
+    /// Advances the state over a communication step `h` in whole substeps no longer than
+    /// `max_substep_s`, inputs held. Where the engine-speed loop is stiffer than that step
+    /// allows, the substeps are shortened further (see [`stable_substep_count`]).
+    pub fn advance(&self, x: &State, u: &Inputs, h: f64, max_substep_s: f64) -> State {
+        let stiffness = self.engine_speed_stiffness(x, u);
+        let substeps = substep_count(h, max_substep_s).max(stable_substep_count(h, stiffness));
+        let dt = h / substeps as f64;
+        let mut x = *x;
+        for _ in 0..substeps {
+            x = self.substep(&x, u, dt);
+            // Cannot happen with the stall guard; kept so a broken input never spins the
+            // engine backwards.
+            x[state::ENGINE_SPEED] = x[state::ENGINE_SPEED].max(0.0);
+        }
+        x
+    }
+}
+
+/// ode3's amplification of a decaying mode, `1 + z + z^2/2 + z^3/6` with `z = -h lambda`,
+/// stays in [0, 1) (stable and without overshoot) up to `h lambda` = 1.5; it is unstable beyond
+/// 2.51.
+pub const STABLE_STEP_TIMES_STIFFNESS: f64 = 1.5;
+/// Bound on the extra substeps, so a discontinuity (a fuel cut-off switching within the
+/// difference) cannot make one step expensive.
+pub const MAX_STABILITY_SUBSTEPS: usize = 16;
+
+/// Substeps needed over `h` for a mode settling at `stiffness` (1/s) to stay within
+/// [`STABLE_STEP_TIMES_STIFFNESS`].
+pub fn stable_substep_count(h: f64, stiffness: f64) -> usize {
+    let needed = (h * stiffness / STABLE_STEP_TIMES_STIFFNESS).ceil();
+    if needed.is_finite() && needed >= 1.0 {
+        (needed as usize).min(MAX_STABILITY_SUBSTEPS)
+    } else {
+        1
+    }
+}
+
+/// The number of equal substeps, each at most `max_substep_s`, covering `h` exactly (a step a
+/// hair over a multiple of the substep, from rounding, does not add one).
+pub fn substep_count(h: f64, max_substep_s: f64) -> usize {
+    let ratio = h / max_substep_s;
+    let count = (ratio - 1e-9 * ratio.max(1.0)).ceil();
+    if count.is_finite() && count >= 1.0 {
+        count as usize
+    } else {
+        1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn substeps_cover_the_step_in_whole_numbers() {
+        assert_eq!(substep_count(0.01, 0.01), 1);
+        assert_eq!(substep_count(0.1, 0.01), 10);
+        assert_eq!(substep_count(0.105, 0.01), 11);
+        assert_eq!(substep_count(0.001, 0.01), 1);
+        assert_eq!(substep_count(0.3, 0.1), 3);
+        assert_eq!(substep_count(1.0, 0.02), 50);
+    }
+
+    #[test]
+    fn stiff_loops_get_shorter_substeps() {
+        assert_eq!(stable_substep_count(0.01, 100.0), 1);
+        assert_eq!(stable_substep_count(0.01, 150.0), 1);
+        assert_eq!(stable_substep_count(0.01, 151.0), 2);
+        assert_eq!(stable_substep_count(0.01, 700.0), 5);
+        assert_eq!(stable_substep_count(0.01, 1e9), MAX_STABILITY_SUBSTEPS);
+        assert_eq!(stable_substep_count(0.01, f64::NAN), 1);
+    }
+}

@@ -1,0 +1,772 @@
+//! The powertrain FMU's variables, defined once: the value references in [`vr`], the table in
+//! [`VARIABLES`], the units and the default experiment in [`MODEL_INFO`]. The committed
+//! `modelDescription/powertrain.xml` is generated from this table.
+
+use fmi2::{
+    BaseUnit, Causality, DefaultExperiment, DisplayUnit, Initial, Kind, ModelInfo, Start, Unit,
+    Variability, Variable,
+};
+use vehicle::data::VehicleData;
+use vehicle::units::RAD_PER_S_PER_RPM;
+
+/// Value references: dense, 0 = `time`, then inputs, outputs, parameters.
+pub mod vr {
+    pub const TIME: u32 = 0;
+    // Inputs.
+    pub const ENGINE_TORQUE_COMMAND: u32 = 1;
+    pub const GEAR_COMMAND: u32 = 2;
+    pub const BRAKE_TORQUE_COMMAND: u32 = 3;
+    pub const ROAD_GRADE: u32 = 4;
+    pub const WIND_SPEED: u32 = 5;
+    // Outputs.
+    pub const VEHICLE_SPEED: u32 = 6;
+    pub const VEHICLE_ACCELERATION: u32 = 7;
+    pub const VEHICLE_DISTANCE: u32 = 8;
+    pub const ENGINE_SPEED: u32 = 9;
+    pub const ENGINE_TORQUE: u32 = 10;
+    pub const ENGINE_POWER: u32 = 11;
+    pub const ENGINE_FUEL_RATE: u32 = 12;
+    pub const ENGINE_FUEL_MASS: u32 = 13;
+    pub const GEAR: u32 = 14;
+    pub const TRANSMISSION_INPUT_SPEED: u32 = 15;
+    pub const TRANSMISSION_OUTPUT_SPEED: u32 = 16;
+    pub const CONVERTER_SPEED_RATIO: u32 = 17;
+    pub const CONVERTER_TURBINE_TORQUE: u32 = 18;
+    pub const WHEEL_SPEED: u32 = 19;
+    pub const WHEEL_TRACTIVE_FORCE: u32 = 20;
+    pub const ENERGY_FUEL: u32 = 21;
+    pub const ENERGY_ENGINE: u32 = 22;
+    pub const ENERGY_ENGINE_LOSS: u32 = 23;
+    pub const ENERGY_ENGINE_INERTIA: u32 = 24;
+    pub const ENERGY_CONVERTER_LOSS: u32 = 25;
+    pub const ENERGY_TRANSMISSION_LOSS: u32 = 26;
+    pub const ENERGY_DIFFERENTIAL_LOSS: u32 = 27;
+    pub const ENERGY_TIRE_SLIP_LOSS: u32 = 28;
+    pub const ENERGY_WHEEL: u32 = 29;
+    pub const ENERGY_WHEEL_TRACTION: u32 = 30;
+    pub const ENERGY_BRAKE: u32 = 31;
+    pub const ENERGY_AERO: u32 = 32;
+    pub const ENERGY_ROLLING: u32 = 33;
+    pub const ENERGY_GRADE: u32 = 34;
+    pub const ENERGY_KINETIC: u32 = 35;
+    // Parameters.
+    pub const VEHICLE_MASS: u32 = 36;
+    pub const DRAG_COEFFICIENT: u32 = 37;
+    pub const FRONTAL_AREA: u32 = 38;
+    pub const ROLLING_RESISTANCE: u32 = 39;
+    pub const AIR_DENSITY: u32 = 40;
+    pub const GRAVITY: u32 = 41;
+    pub const WHEEL_RADIUS: u32 = 42;
+    pub const TIRE_ROAD_FRICTION: u32 = 43;
+    pub const BRAKE_MAX_TORQUE: u32 = 44;
+    pub const DIFFERENTIAL_RATIO: u32 = 45;
+    pub const DIFFERENTIAL_EFFICIENCY: u32 = 46;
+    pub const GEAR_RATIO_1: u32 = 47;
+    pub const GEAR_RATIO_2: u32 = 48;
+    pub const GEAR_RATIO_3: u32 = 49;
+    pub const GEAR_RATIO_4: u32 = 50;
+    pub const TRANSMISSION_EFFICIENCY: u32 = 51;
+    pub const ENGINE_INERTIA: u32 = 52;
+    pub const ENGINE_IDLE_SPEED: u32 = 53;
+    pub const ENGINE_MAX_SPEED: u32 = 54;
+    pub const ENGINE_IDLE_FUEL_RATE: u32 = 55;
+    pub const ENGINE_FUEL_CUTOFF: u32 = 56;
+    pub const ENGINE_FUEL_CUTOFF_SPEED: u32 = 57;
+    pub const SOLVER_STEP: u32 = 58;
+    pub const INITIAL_SPEED: u32 = 59;
+    pub const VEHICLE_FILE: u32 = 60;
+    /// Number of variables.
+    pub const COUNT: usize = 61;
+}
+
+/// Number of forward gears the interface offers (`transmission.gearRatio1..4`, gear command
+/// 0..4).
+pub const GEARS: usize = 4;
+
+/// Default and largest internal solver step. The explicit ode3 is stable for the engine-speed
+/// loop (engine inertia against the converter and the stall guard, time constant about 10 ms
+/// with the reference data) up to about 0.025 s.
+pub const SOLVER_STEP_DEFAULT_S: f64 = 0.01;
+pub const SOLVER_STEP_MAX_S: f64 = 0.02;
+
+const fn base(kg: i32, m: i32, s: i32, rad: i32, factor: f64) -> BaseUnit {
+    BaseUnit {
+        kg,
+        m,
+        s,
+        a: 0,
+        k: 0,
+        mol: 0,
+        cd: 0,
+        rad,
+        factor,
+        offset: 0.0,
+    }
+}
+
+const fn unit(name: &'static str, base: BaseUnit) -> Unit {
+    Unit {
+        name,
+        base,
+        display_units: &[],
+    }
+}
+
+const RPM: DisplayUnit = DisplayUnit {
+    name: "rpm",
+    factor: 1.0 / RAD_PER_S_PER_RPM,
+    offset: 0.0,
+};
+const KM_PER_H: DisplayUnit = DisplayUnit {
+    name: "km/h",
+    factor: 3.6,
+    offset: 0.0,
+};
+
+pub static UNITS: [Unit; 17] = [
+    unit("1", base(0, 0, 0, 0, 1.0)),
+    unit("s", base(0, 0, 1, 0, 1.0)),
+    unit("m", base(0, 1, 0, 0, 1.0)),
+    unit("m2", base(0, 2, 0, 0, 1.0)),
+    Unit {
+        display_units: &[KM_PER_H],
+        ..unit("m/s", base(0, 1, -1, 0, 1.0))
+    },
+    unit("m/s2", base(0, 1, -2, 0, 1.0)),
+    Unit {
+        display_units: &[RPM],
+        ..unit("rad/s", base(0, 0, -1, 1, 1.0))
+    },
+    unit("kg", base(1, 0, 0, 0, 1.0)),
+    unit("g", base(1, 0, 0, 0, 0.001)),
+    unit("g/s", base(1, 0, -1, 0, 0.001)),
+    unit("kg/m3", base(1, -3, 0, 0, 1.0)),
+    unit("kg.m2", base(1, 2, 0, 0, 1.0)),
+    unit("N", base(1, 1, -2, 0, 1.0)),
+    unit("N.m", base(1, 2, -2, 0, 1.0)),
+    unit("W", base(1, 2, -3, 0, 1.0)),
+    unit("J", base(1, 2, -2, 0, 1.0)),
+    unit("N.m/(rad/s)", base(1, 2, -1, -1, 1.0)),
+];
+
+const fn input(
+    name: &'static str,
+    value_reference: u32,
+    unit: &'static str,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        start: Some(Start::Real(0.0)),
+        unit: Some(unit),
+        ..Variable::new(
+            name,
+            value_reference,
+            Kind::Real,
+            Causality::Input,
+            Variability::Continuous,
+            description,
+        )
+    }
+}
+
+const fn output(
+    name: &'static str,
+    value_reference: u32,
+    unit: &'static str,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        unit: Some(unit),
+        ..Variable::new(
+            name,
+            value_reference,
+            Kind::Real,
+            Causality::Output,
+            Variability::Continuous,
+            description,
+        )
+    }
+}
+
+const fn with_display(variable: Variable, display: &'static str) -> Variable {
+    Variable {
+        display_unit: Some(display),
+        ..variable
+    }
+}
+
+const fn energy(name: &'static str, value_reference: u32, description: &'static str) -> Variable {
+    output(name, value_reference, "J", description)
+}
+
+/// A Real parameter; its start value is the reference vehicle's (see
+/// [`reference_start_values_match_the_reference_vehicle`](crate::variables) test).
+const fn parameter(
+    name: &'static str,
+    value_reference: u32,
+    unit: &'static str,
+    start: f64,
+    min: Option<f64>,
+    max: Option<f64>,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        initial: Some(Initial::Exact),
+        start: Some(Start::Real(start)),
+        unit: Some(unit),
+        min,
+        max,
+        ..Variable::new(
+            name,
+            value_reference,
+            Kind::Real,
+            Causality::Parameter,
+            Variability::Fixed,
+            description,
+        )
+    }
+}
+
+const RPM_TO_RAD_S: f64 = RAD_PER_S_PER_RPM;
+
+pub static VARIABLES: [Variable; vr::COUNT] = [
+    Variable {
+        unit: Some("s"),
+        ..Variable::new(
+            "time",
+            vr::TIME,
+            Kind::Real,
+            Causality::Independent,
+            Variability::Continuous,
+            "Simulation time",
+        )
+    },
+    // Inputs.
+    input(
+        "engine.torqueCommand",
+        vr::ENGINE_TORQUE_COMMAND,
+        "N.m",
+        "Requested engine brake torque; limited to the closed-throttle and full-load curves. A request <= 0 is a closed throttle: above engine.fuelCutoffSpeed with engine.fuelCutoff on, the fuel is cut and the engine delivers its motoring torque",
+    ),
+    Variable {
+        start: Some(Start::Integer(0)),
+        min: Some(0.0),
+        max: Some(GEARS as f64),
+        ..Variable::new(
+            "transmission.gearCommand",
+            vr::GEAR_COMMAND,
+            Kind::Integer,
+            Causality::Input,
+            Variability::Discrete,
+            "Gear to engage: 0 neutral, 1..4; a change is immediate",
+        )
+    },
+    input(
+        "brake.torqueCommand",
+        vr::BRAKE_TORQUE_COMMAND,
+        "N.m",
+        "Total service-brake torque at the wheels; limited to 0..brake.maxTorque and by the tyre grip",
+    ),
+    input(
+        "road.grade",
+        vr::ROAD_GRADE,
+        "1",
+        "Road grade, rise over run (positive uphill)",
+    ),
+    input(
+        "road.windSpeed",
+        vr::WIND_SPEED,
+        "m/s",
+        "Wind speed along the road, head wind positive",
+    ),
+    // Outputs.
+    with_display(
+        output("vehicle.speed", vr::VEHICLE_SPEED, "m/s", "Vehicle speed"),
+        "km/h",
+    ),
+    output(
+        "vehicle.acceleration",
+        vr::VEHICLE_ACCELERATION,
+        "m/s2",
+        "Vehicle acceleration at the end of the step",
+    ),
+    output(
+        "vehicle.distance",
+        vr::VEHICLE_DISTANCE,
+        "m",
+        "Distance travelled",
+    ),
+    with_display(
+        output(
+            "engine.speed",
+            vr::ENGINE_SPEED,
+            "rad/s",
+            "Engine (and torque-converter pump) speed",
+        ),
+        "rpm",
+    ),
+    output(
+        "engine.torque",
+        vr::ENGINE_TORQUE,
+        "N.m",
+        "Engine brake torque delivered",
+    ),
+    output(
+        "engine.power",
+        vr::ENGINE_POWER,
+        "W",
+        "Engine brake power: torque x speed",
+    ),
+    output(
+        "engine.fuelRate",
+        vr::ENGINE_FUEL_RATE,
+        "g/s",
+        "Fuel mass flow",
+    ),
+    output(
+        "engine.fuelMass",
+        vr::ENGINE_FUEL_MASS,
+        "g",
+        "Fuel burnt since the start",
+    ),
+    Variable::new(
+        "transmission.gear",
+        vr::GEAR,
+        Kind::Integer,
+        Causality::Output,
+        Variability::Discrete,
+        "Gear engaged: 0 neutral, 1..4",
+    ),
+    with_display(
+        output(
+            "transmission.inputSpeed",
+            vr::TRANSMISSION_INPUT_SPEED,
+            "rad/s",
+            "Gearbox input (converter turbine) speed; in neutral the free turbine turns with the pump",
+        ),
+        "rpm",
+    ),
+    with_display(
+        output(
+            "transmission.outputSpeed",
+            vr::TRANSMISSION_OUTPUT_SPEED,
+            "rad/s",
+            "Gearbox output (propeller shaft) speed",
+        ),
+        "rpm",
+    ),
+    output(
+        "torqueConverter.speedRatio",
+        vr::CONVERTER_SPEED_RATIO,
+        "1",
+        "Turbine speed / pump speed (above 1 in overrun)",
+    ),
+    output(
+        "torqueConverter.turbineTorque",
+        vr::CONVERTER_TURBINE_TORQUE,
+        "N.m",
+        "Torque the converter turbine gives the gearbox (negative in overrun)",
+    ),
+    with_display(
+        output("wheel.speed", vr::WHEEL_SPEED, "rad/s", "Wheel speed"),
+        "rpm",
+    ),
+    output(
+        "wheel.tractiveForce",
+        vr::WHEEL_TRACTIVE_FORCE,
+        "N",
+        "Driveline force at the tyre-road contact, after the grip limit (brakes not included)",
+    ),
+    energy(
+        "energy.fuel",
+        vr::ENERGY_FUEL,
+        "Fuel energy burnt: fuel mass x lower heating value",
+    ),
+    energy(
+        "energy.engine",
+        vr::ENERGY_ENGINE,
+        "Engine brake work: integral of torque x speed (net, negative while motored)",
+    ),
+    energy(
+        "energy.engineLoss",
+        vr::ENERGY_ENGINE_LOSS,
+        "Engine losses (heat, friction, pumping): integral of fuel power - brake power",
+    ),
+    energy(
+        "energy.engineInertia",
+        vr::ENERGY_ENGINE_INERTIA,
+        "Kinetic energy stored in the engine inertia: 1/2 J w^2",
+    ),
+    energy(
+        "energy.torqueConverterLoss",
+        vr::ENERGY_CONVERTER_LOSS,
+        "Energy dissipated in the torque converter: integral of pump power - turbine power",
+    ),
+    energy(
+        "energy.transmissionLoss",
+        vr::ENERGY_TRANSMISSION_LOSS,
+        "Energy lost in the gearbox",
+    ),
+    energy(
+        "energy.differentialLoss",
+        vr::ENERGY_DIFFERENTIAL_LOSS,
+        "Energy lost in the differential",
+    ),
+    energy(
+        "energy.tireSlipLoss",
+        vr::ENERGY_TIRE_SLIP_LOSS,
+        "Energy lost in tyre slip when the driveline force exceeds the grip",
+    ),
+    energy(
+        "energy.wheel",
+        vr::ENERGY_WHEEL,
+        "Wheel work: integral of tractive force x speed (net)",
+    ),
+    energy(
+        "energy.wheelTraction",
+        vr::ENERGY_WHEEL_TRACTION,
+        "Positive part of the wheel work (traction only)",
+    ),
+    energy(
+        "energy.brake",
+        vr::ENERGY_BRAKE,
+        "Energy dissipated in the service brakes",
+    ),
+    energy(
+        "energy.aero",
+        vr::ENERGY_AERO,
+        "Work against aerodynamic drag",
+    ),
+    energy(
+        "energy.rolling",
+        vr::ENERGY_ROLLING,
+        "Work against rolling resistance",
+    ),
+    energy(
+        "energy.grade",
+        vr::ENERGY_GRADE,
+        "Work against gravity: potential energy gained",
+    ),
+    energy(
+        "energy.kinetic",
+        vr::ENERGY_KINETIC,
+        "Kinetic energy of the car: 1/2 M v^2",
+    ),
+    // Parameters: start values are the reference vehicle's.
+    parameter(
+        "vehicle.mass",
+        vr::VEHICLE_MASS,
+        "kg",
+        1500.0,
+        Some(0.0),
+        None,
+        "Vehicle mass",
+    ),
+    parameter(
+        "vehicle.dragCoefficient",
+        vr::DRAG_COEFFICIENT,
+        "1",
+        0.33,
+        Some(0.0),
+        None,
+        "Aerodynamic drag coefficient Cd",
+    ),
+    parameter(
+        "vehicle.frontalArea",
+        vr::FRONTAL_AREA,
+        "m2",
+        2.0,
+        Some(0.0),
+        None,
+        "Frontal area Af",
+    ),
+    parameter(
+        "vehicle.rollingResistance",
+        vr::ROLLING_RESISTANCE,
+        "1",
+        0.015,
+        Some(0.0),
+        None,
+        "Rolling resistance coefficient Cr",
+    ),
+    parameter(
+        "environment.airDensity",
+        vr::AIR_DENSITY,
+        "kg/m3",
+        1.225,
+        Some(0.0),
+        None,
+        "Air density",
+    ),
+    parameter(
+        "environment.gravity",
+        vr::GRAVITY,
+        "m/s2",
+        9.81,
+        Some(0.0),
+        None,
+        "Gravitational acceleration",
+    ),
+    parameter(
+        "wheel.radius",
+        vr::WHEEL_RADIUS,
+        "m",
+        0.35,
+        Some(0.0),
+        None,
+        "Wheel rolling radius",
+    ),
+    parameter(
+        "wheel.tireRoadFriction",
+        vr::TIRE_ROAD_FRICTION,
+        "1",
+        1.0,
+        Some(0.0),
+        None,
+        "Tyre-road friction coefficient: the wheel force is limited to mu M g cos(a)",
+    ),
+    parameter(
+        "brake.maxTorque",
+        vr::BRAKE_MAX_TORQUE,
+        "N.m",
+        5150.0,
+        Some(0.0),
+        None,
+        "Largest service-brake torque, all wheels",
+    ),
+    parameter(
+        "differential.ratio",
+        vr::DIFFERENTIAL_RATIO,
+        "1",
+        3.73,
+        Some(0.0),
+        None,
+        "Final drive ratio",
+    ),
+    parameter(
+        "differential.efficiency",
+        vr::DIFFERENTIAL_EFFICIENCY,
+        "1",
+        0.99,
+        Some(0.0),
+        Some(1.0),
+        "Final drive efficiency, in the direction of power flow",
+    ),
+    parameter(
+        "transmission.gearRatio1",
+        vr::GEAR_RATIO_1,
+        "1",
+        3.06,
+        Some(0.0),
+        None,
+        "Ratio of gear 1",
+    ),
+    parameter(
+        "transmission.gearRatio2",
+        vr::GEAR_RATIO_2,
+        "1",
+        1.62,
+        Some(0.0),
+        None,
+        "Ratio of gear 2",
+    ),
+    parameter(
+        "transmission.gearRatio3",
+        vr::GEAR_RATIO_3,
+        "1",
+        1.0,
+        Some(0.0),
+        None,
+        "Ratio of gear 3",
+    ),
+    parameter(
+        "transmission.gearRatio4",
+        vr::GEAR_RATIO_4,
+        "1",
+        0.7,
+        Some(0.0),
+        None,
+        "Ratio of gear 4",
+    ),
+    parameter(
+        "transmission.efficiency",
+        vr::TRANSMISSION_EFFICIENCY,
+        "1",
+        0.9,
+        Some(0.0),
+        Some(1.0),
+        "Gearbox efficiency, in the direction of power flow",
+    ),
+    parameter(
+        "engine.inertia",
+        vr::ENGINE_INERTIA,
+        "kg.m2",
+        0.1,
+        Some(0.0),
+        None,
+        "Engine and converter pump inertia",
+    ),
+    with_display(
+        parameter(
+            "engine.idleSpeed",
+            vr::ENGINE_IDLE_SPEED,
+            "rad/s",
+            800.0 * RPM_TO_RAD_S,
+            Some(0.0),
+            None,
+            "Idle speed; below it the plant's stall guard adds torque (10 N.m per rad/s)",
+        ),
+        "rpm",
+    ),
+    with_display(
+        parameter(
+            "engine.maxSpeed",
+            vr::ENGINE_MAX_SPEED,
+            "rad/s",
+            6000.0 * RPM_TO_RAD_S,
+            Some(0.0),
+            None,
+            "Rev limiter: above it the torque falls to the motoring torque within 100 rpm",
+        ),
+        "rpm",
+    ),
+    parameter(
+        "engine.idleFuelRate",
+        vr::ENGINE_IDLE_FUEL_RATE,
+        "g/s",
+        0.144418,
+        Some(0.0),
+        None,
+        "Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level",
+    ),
+    Variable {
+        initial: Some(Initial::Exact),
+        start: Some(Start::Boolean(true)),
+        ..Variable::new(
+            "engine.fuelCutoff",
+            vr::ENGINE_FUEL_CUTOFF,
+            Kind::Boolean,
+            Causality::Parameter,
+            Variability::Fixed,
+            "Cut the fuel on a closed throttle (torque command <= 0) above engine.fuelCutoffSpeed",
+        )
+    },
+    with_display(
+        parameter(
+            "engine.fuelCutoffSpeed",
+            vr::ENGINE_FUEL_CUTOFF_SPEED,
+            "rad/s",
+            1200.0 * RPM_TO_RAD_S,
+            Some(0.0),
+            None,
+            "Engine speed above which a closed throttle cuts the fuel",
+        ),
+        "rpm",
+    ),
+    parameter(
+        "solver.step",
+        vr::SOLVER_STEP,
+        "s",
+        SOLVER_STEP_DEFAULT_S,
+        Some(0.0),
+        Some(SOLVER_STEP_MAX_S),
+        "Internal fixed step of the ode3 (Bogacki-Shampine) solver; the communication step is split into whole substeps no longer than this",
+    ),
+    with_display(
+        parameter(
+            "vehicle.initialSpeed",
+            vr::INITIAL_SPEED,
+            "m/s",
+            0.0,
+            Some(0.0),
+            None,
+            "Vehicle speed at the start; the engine starts at the converter's turbine speed in gear, at least idle",
+        ),
+        "km/h",
+    ),
+    Variable {
+        initial: Some(Initial::Exact),
+        start: Some(Start::String("")),
+        ..Variable::new(
+            "vehicle.file",
+            vr::VEHICLE_FILE,
+            Kind::String,
+            Causality::Parameter,
+            Variability::Fixed,
+            "Vehicle data file (.toml or .json; relative paths are looked up in the FMU resources, then the working directory); empty: the built-in reference vehicle. Parameters that are set override its values",
+        )
+    },
+];
+
+pub static MODEL_INFO: ModelInfo = ModelInfo {
+    model_identifier: "powertrain",
+    model_name: "powertrain",
+    description: "Powertrain plant of a conventional car: SI engine with fuel map, torque converter, 4-speed automatic transmission, differential, wheels with brakes, longitudinal dynamics; energy accounting",
+    version: env!("CARGO_PKG_VERSION"),
+    generation_tool: "vehsim",
+    units: &UNITS,
+    default_experiment: DefaultExperiment {
+        start_time: 0.0,
+        // The UDDS cycle's duration.
+        stop_time: 1369.0,
+        step_size: 0.01,
+    },
+    variables: &VARIABLES,
+};
+
+/// The reference vehicle's value for each Real parameter that maps onto the vehicle data, in
+/// the parameter's SI unit (used to check the start values in the table).
+pub fn reference_value(value_reference: u32) -> Option<f64> {
+    let car = VehicleData::reference();
+    crate::parameters::BINDINGS
+        .iter()
+        .find(|b| b.value_reference == value_reference)
+        .and_then(|b| (b.read)(&car).map(|v| v * b.si_per_data_unit))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_are_dense_and_in_order() {
+        for (i, v) in VARIABLES.iter().enumerate() {
+            assert_eq!(v.value_reference as usize, i, "{}", v.name);
+        }
+        assert_eq!(VARIABLES[vr::VEHICLE_FILE as usize].name, "vehicle.file");
+    }
+
+    #[test]
+    fn reference_start_values_match_the_reference_vehicle() {
+        for binding in crate::parameters::BINDINGS {
+            let variable = &VARIABLES[binding.value_reference as usize];
+            let expected = reference_value(binding.value_reference).unwrap();
+            match variable.start {
+                Some(Start::Real(start)) => assert!(
+                    (start - expected).abs() <= 1e-12 * expected.abs(),
+                    "{}: start {start}, reference {expected}",
+                    variable.name
+                ),
+                other => panic!("{}: start {other:?}", variable.name),
+            }
+        }
+    }
+
+    #[test]
+    fn every_real_parameter_is_bound_or_handled_by_the_model() {
+        let handled = [vr::SOLVER_STEP, vr::INITIAL_SPEED];
+        for v in VARIABLES.iter() {
+            if v.causality == Causality::Parameter && v.kind == Kind::Real {
+                let bound = crate::parameters::BINDINGS
+                    .iter()
+                    .any(|b| b.value_reference == v.value_reference);
+                assert!(bound || handled.contains(&v.value_reference), "{}", v.name);
+            }
+        }
+    }
+
+    #[test]
+    fn description_is_valid() {
+        fmi2::description::validate(&MODEL_INFO).unwrap();
+    }
+}

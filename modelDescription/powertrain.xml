@@ -1,0 +1,399 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="powertrain"
+  guid="{94fd3ec1-8e48-f732-3954-eb6a761b29ba}"
+  description="Powertrain plant of a conventional car: SI engine with fuel map, torque converter, 4-speed automatic transmission, differential, wheels with brakes, longitudinal dynamics; energy accounting"
+  version="0.1.0"
+  generationTool="vehsim"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+  <CoSimulation
+    modelIdentifier="powertrain"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="1">
+      <BaseUnit/>
+    </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+      <DisplayUnit name="km/h" factor="3.6"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="rpm" factor="9.549296585513721"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="g">
+      <BaseUnit kg="1" factor="0.001"/>
+    </Unit>
+    <Unit name="g/s">
+      <BaseUnit kg="1" s="-1" factor="0.001"/>
+    </Unit>
+    <Unit name="kg/m3">
+      <BaseUnit kg="1" m="-3"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="W">
+      <BaseUnit kg="1" m="2" s="-3"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/(rad/s)">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logInfo" description="Informational messages of the model and the FMI layer"/>
+    <Category name="logStatusWarning" description="Messages of calls that return fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages of calls that return fmi2Discard"/>
+    <Category name="logStatusError" description="Messages of calls that return fmi2Error (always sent)"/>
+    <Category name="logStatusFatal" description="Messages of calls that return fmi2Fatal (always sent)"/>
+    <Category name="logAll" description="All of the above"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="1369.0" stepSize="0.01"/>
+  <ModelVariables>
+    <!-- 1 -->
+    <ScalarVariable name="time" valueReference="0" description="Simulation time" causality="independent" variability="continuous">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <!-- 2 -->
+    <ScalarVariable name="engine.torqueCommand" valueReference="1" description="Requested engine brake torque; limited to the closed-throttle and full-load curves. A request &lt;= 0 is a closed throttle: above engine.fuelCutoffSpeed with engine.fuelCutoff on, the fuel is cut and the engine delivers its motoring torque" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 3 -->
+    <ScalarVariable name="transmission.gearCommand" valueReference="2" description="Gear to engage: 0 neutral, 1..4; a change is immediate" causality="input" variability="discrete">
+      <Integer min="0" max="4" start="0"/>
+    </ScalarVariable>
+    <!-- 4 -->
+    <ScalarVariable name="brake.torqueCommand" valueReference="3" description="Total service-brake torque at the wheels; limited to 0..brake.maxTorque and by the tyre grip" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- 5 -->
+    <ScalarVariable name="road.grade" valueReference="4" description="Road grade, rise over run (positive uphill)" causality="input" variability="continuous">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <!-- 6 -->
+    <ScalarVariable name="road.windSpeed" valueReference="5" description="Wind speed along the road, head wind positive" causality="input" variability="continuous">
+      <Real unit="m/s" start="0.0"/>
+    </ScalarVariable>
+    <!-- 7 -->
+    <ScalarVariable name="vehicle.speed" valueReference="6" description="Vehicle speed" causality="output" variability="continuous">
+      <Real unit="m/s" displayUnit="km/h"/>
+    </ScalarVariable>
+    <!-- 8 -->
+    <ScalarVariable name="vehicle.acceleration" valueReference="7" description="Vehicle acceleration at the end of the step" causality="output" variability="continuous">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- 9 -->
+    <ScalarVariable name="vehicle.distance" valueReference="8" description="Distance travelled" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- 10 -->
+    <ScalarVariable name="engine.speed" valueReference="9" description="Engine (and torque-converter pump) speed" causality="output" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 11 -->
+    <ScalarVariable name="engine.torque" valueReference="10" description="Engine brake torque delivered" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 12 -->
+    <ScalarVariable name="engine.power" valueReference="11" description="Engine brake power: torque x speed" causality="output" variability="continuous">
+      <Real unit="W"/>
+    </ScalarVariable>
+    <!-- 13 -->
+    <ScalarVariable name="engine.fuelRate" valueReference="12" description="Fuel mass flow" causality="output" variability="continuous">
+      <Real unit="g/s"/>
+    </ScalarVariable>
+    <!-- 14 -->
+    <ScalarVariable name="engine.fuelMass" valueReference="13" description="Fuel burnt since the start" causality="output" variability="continuous">
+      <Real unit="g"/>
+    </ScalarVariable>
+    <!-- 15 -->
+    <ScalarVariable name="transmission.gear" valueReference="14" description="Gear engaged: 0 neutral, 1..4" causality="output" variability="discrete">
+      <Integer/>
+    </ScalarVariable>
+    <!-- 16 -->
+    <ScalarVariable name="transmission.inputSpeed" valueReference="15" description="Gearbox input (converter turbine) speed; in neutral the free turbine turns with the pump" causality="output" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 17 -->
+    <ScalarVariable name="transmission.outputSpeed" valueReference="16" description="Gearbox output (propeller shaft) speed" causality="output" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 18 -->
+    <ScalarVariable name="torqueConverter.speedRatio" valueReference="17" description="Turbine speed / pump speed (above 1 in overrun)" causality="output" variability="continuous">
+      <Real unit="1"/>
+    </ScalarVariable>
+    <!-- 19 -->
+    <ScalarVariable name="torqueConverter.turbineTorque" valueReference="18" description="Torque the converter turbine gives the gearbox (negative in overrun)" causality="output" variability="continuous">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- 20 -->
+    <ScalarVariable name="wheel.speed" valueReference="19" description="Wheel speed" causality="output" variability="continuous">
+      <Real unit="rad/s" displayUnit="rpm"/>
+    </ScalarVariable>
+    <!-- 21 -->
+    <ScalarVariable name="wheel.tractiveForce" valueReference="20" description="Driveline force at the tyre-road contact, after the grip limit (brakes not included)" causality="output" variability="continuous">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <!-- 22 -->
+    <ScalarVariable name="energy.fuel" valueReference="21" description="Fuel energy burnt: fuel mass x lower heating value" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 23 -->
+    <ScalarVariable name="energy.engine" valueReference="22" description="Engine brake work: integral of torque x speed (net, negative while motored)" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 24 -->
+    <ScalarVariable name="energy.engineLoss" valueReference="23" description="Engine losses (heat, friction, pumping): integral of fuel power - brake power" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 25 -->
+    <ScalarVariable name="energy.engineInertia" valueReference="24" description="Kinetic energy stored in the engine inertia: 1/2 J w^2" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="energy.torqueConverterLoss" valueReference="25" description="Energy dissipated in the torque converter: integral of pump power - turbine power" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 27 -->
+    <ScalarVariable name="energy.transmissionLoss" valueReference="26" description="Energy lost in the gearbox" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 28 -->
+    <ScalarVariable name="energy.differentialLoss" valueReference="27" description="Energy lost in the differential" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 29 -->
+    <ScalarVariable name="energy.tireSlipLoss" valueReference="28" description="Energy lost in tyre slip when the driveline force exceeds the grip" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 30 -->
+    <ScalarVariable name="energy.wheel" valueReference="29" description="Wheel work: integral of tractive force x speed (net)" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 31 -->
+    <ScalarVariable name="energy.wheelTraction" valueReference="30" description="Positive part of the wheel work (traction only)" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 32 -->
+    <ScalarVariable name="energy.brake" valueReference="31" description="Energy dissipated in the service brakes" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 33 -->
+    <ScalarVariable name="energy.aero" valueReference="32" description="Work against aerodynamic drag" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 34 -->
+    <ScalarVariable name="energy.rolling" valueReference="33" description="Work against rolling resistance" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="energy.grade" valueReference="34" description="Work against gravity: potential energy gained" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="energy.kinetic" valueReference="35" description="Kinetic energy of the car: 1/2 M v^2" causality="output" variability="continuous">
+      <Real unit="J"/>
+    </ScalarVariable>
+    <!-- 37 -->
+    <ScalarVariable name="vehicle.mass" valueReference="36" description="Vehicle mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="1500.0"/>
+    </ScalarVariable>
+    <!-- 38 -->
+    <ScalarVariable name="vehicle.dragCoefficient" valueReference="37" description="Aerodynamic drag coefficient Cd" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.33"/>
+    </ScalarVariable>
+    <!-- 39 -->
+    <ScalarVariable name="vehicle.frontalArea" valueReference="38" description="Frontal area Af" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.0" start="2.0"/>
+    </ScalarVariable>
+    <!-- 40 -->
+    <ScalarVariable name="vehicle.rollingResistance" valueReference="39" description="Rolling resistance coefficient Cr" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.015"/>
+    </ScalarVariable>
+    <!-- 41 -->
+    <ScalarVariable name="environment.airDensity" valueReference="40" description="Air density" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg/m3" min="0.0" start="1.225"/>
+    </ScalarVariable>
+    <!-- 42 -->
+    <ScalarVariable name="environment.gravity" valueReference="41" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.0" start="9.81"/>
+    </ScalarVariable>
+    <!-- 43 -->
+    <ScalarVariable name="wheel.radius" valueReference="42" description="Wheel rolling radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.35"/>
+    </ScalarVariable>
+    <!-- 44 -->
+    <ScalarVariable name="wheel.tireRoadFriction" valueReference="43" description="Tyre-road friction coefficient: the wheel force is limited to mu M g cos(a)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 45 -->
+    <ScalarVariable name="brake.maxTorque" valueReference="44" description="Largest service-brake torque, all wheels" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="5150.0"/>
+    </ScalarVariable>
+    <!-- 46 -->
+    <ScalarVariable name="differential.ratio" valueReference="45" description="Final drive ratio" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="3.73"/>
+    </ScalarVariable>
+    <!-- 47 -->
+    <ScalarVariable name="differential.efficiency" valueReference="46" description="Final drive efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.99"/>
+    </ScalarVariable>
+    <!-- 48 -->
+    <ScalarVariable name="transmission.gearRatio1" valueReference="47" description="Ratio of gear 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="3.06"/>
+    </ScalarVariable>
+    <!-- 49 -->
+    <ScalarVariable name="transmission.gearRatio2" valueReference="48" description="Ratio of gear 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.62"/>
+    </ScalarVariable>
+    <!-- 50 -->
+    <ScalarVariable name="transmission.gearRatio3" valueReference="49" description="Ratio of gear 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <!-- 51 -->
+    <ScalarVariable name="transmission.gearRatio4" valueReference="50" description="Ratio of gear 4" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.7"/>
+    </ScalarVariable>
+    <!-- 52 -->
+    <ScalarVariable name="transmission.efficiency" valueReference="51" description="Gearbox efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.9"/>
+    </ScalarVariable>
+    <!-- 53 -->
+    <ScalarVariable name="engine.inertia" valueReference="52" description="Engine and converter pump inertia" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.1"/>
+    </ScalarVariable>
+    <!-- 54 -->
+    <ScalarVariable name="engine.idleSpeed" valueReference="53" description="Idle speed; below it the plant&apos;s stall guard adds torque (10 N.m per rad/s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="83.7758040957278"/>
+    </ScalarVariable>
+    <!-- 55 -->
+    <ScalarVariable name="engine.maxSpeed" valueReference="54" description="Rev limiter: above it the torque falls to the motoring torque within 100 rpm" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="628.3185307179587"/>
+    </ScalarVariable>
+    <!-- 56 -->
+    <ScalarVariable name="engine.idleFuelRate" valueReference="55" description="Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="g/s" min="0.0" start="0.144418"/>
+    </ScalarVariable>
+    <!-- 57 -->
+    <ScalarVariable name="engine.fuelCutoff" valueReference="56" description="Cut the fuel on a closed throttle (torque command &lt;= 0) above engine.fuelCutoffSpeed" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- 58 -->
+    <ScalarVariable name="engine.fuelCutoffSpeed" valueReference="57" description="Engine speed above which a closed throttle cuts the fuel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="125.66370614359172"/>
+    </ScalarVariable>
+    <!-- 59 -->
+    <ScalarVariable name="solver.step" valueReference="58" description="Internal fixed step of the ode3 (Bogacki-Shampine) solver; the communication step is split into whole substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" max="0.02" start="0.01"/>
+    </ScalarVariable>
+    <!-- 60 -->
+    <ScalarVariable name="vehicle.initialSpeed" valueReference="59" description="Vehicle speed at the start; the engine starts at the converter&apos;s turbine speed in gear, at least idle" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" displayUnit="km/h" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 61 -->
+    <ScalarVariable name="vehicle.file" valueReference="60" description="Vehicle data file (.toml or .json; relative paths are looked up in the FMU resources, then the working directory); empty: the built-in reference vehicle. Parameters that are set override its values" causality="parameter" variability="fixed" initial="exact">
+      <String start=""/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
+      <Unknown index="9"/>
+      <Unknown index="10"/>
+      <Unknown index="11"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
