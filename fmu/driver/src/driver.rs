@@ -30,17 +30,24 @@ pub struct DriverParameters {
     pub stop_speed: f64,
     /// Brake pedal held while stopped with a zero target.
     pub hold_brake_pedal: f64,
+    /// Width of the band of the PI output just below zero where neither pedal is pressed (the
+    /// car coasts on the engine's motoring torque); the brake pedal rises from 0 at
+    /// `−coast_band` to 1 at −1.
+    pub coast_band: f64,
 }
 
 impl DriverParameters {
-    /// The values the FMU starts with: the seed's PI gains and a tuned feed-forward.
+    /// The values the FMU starts with: the seed's PI gains; the feed-forward gain that gave the
+    /// smallest RMS speed error over the bundled cycles with the reference car (0.2; 0 and 0.5
+    /// are both worse); the others chosen in the module docs' terms.
     pub const DEFAULT: DriverParameters = DriverParameters {
         kp: 10.0,
         ki: 1.0,
-        feed_forward_gain: 0.1,
+        feed_forward_gain: 0.2,
         look_ahead_time: 1.0,
-        stop_speed: 0.1,
+        stop_speed: 0.05,
         hold_brake_pedal: 0.5,
+        coast_band: 0.05,
     };
 
     /// Every parameter finite and in its physical range; the error names the parameter.
@@ -60,6 +67,12 @@ impl DriverParameters {
             return Err(format!(
                 "driver.lookAheadTime = {}: must be finite and > 0",
                 self.look_ahead_time
+            ));
+        }
+        if !(0.0..0.5).contains(&self.coast_band) {
+            return Err(format!(
+                "driver.coastBand = {}: must be within 0..0.5",
+                self.coast_band
             ));
         }
         if !(0.0..=1.0).contains(&self.hold_brake_pedal) {
@@ -148,9 +161,10 @@ impl SpeedController {
             };
         }
         let pedal = self.demand(inputs).clamp(-1.0, 1.0);
+        let band = self.params.coast_band;
         Pedals {
             accelerator: pedal.max(0.0),
-            brake: (-pedal).max(0.0),
+            brake: ((-pedal - band) / (1.0 - band)).max(0.0),
             standstill_hold: false,
         }
     }
@@ -202,10 +216,10 @@ mod tests {
         let p = driver.pedals(&inputs(10.0, 10.0, 9.97));
         assert_relative_eq!(p.accelerator, 0.3, epsilon = 1e-12);
         assert_eq!(p.brake, 0.0);
-        // 0.05 m/s too fast: 0.5 brake.
+        // 0.05 m/s too fast: output −0.5, brake (0.5 − 0.05) / (1 − 0.05) past the coast band.
         let p = driver.pedals(&inputs(10.0, 10.0, 10.05));
         assert_eq!(p.accelerator, 0.0);
-        assert_relative_eq!(p.brake, 0.5, epsilon = 1e-12);
+        assert_relative_eq!(p.brake, 0.45 / 0.95, epsilon = 1e-12);
         // 0.1 m/s of error is full pedal, more stays full.
         assert_relative_eq!(
             driver.pedals(&inputs(10.0, 10.0, 9.9)).accelerator,
@@ -271,6 +285,34 @@ mod tests {
     }
 
     #[test]
+    fn coast_band_separates_accelerator_and_brake() {
+        let driver = SpeedController::new(pi_only());
+        // Outputs 0 .. −0.05 (0 .. 5 mm/s too fast): neither pedal.
+        for speed in [10.0, 10.002, 10.0049] {
+            let p = driver.pedals(&inputs(10.0, 10.0, speed));
+            assert_eq!((p.accelerator, p.brake), (0.0, 0.0), "{speed}");
+        }
+        // Past the band the brake rises continuously from 0, and reaches 1 at output −1.
+        let p = driver.pedals(&inputs(10.0, 10.0, 10.0051));
+        assert_relative_eq!(p.brake, 0.001 / 0.95, epsilon = 1e-9);
+        assert_relative_eq!(
+            driver.pedals(&inputs(10.0, 10.0, 10.1)).brake,
+            1.0,
+            epsilon = 1e-12
+        );
+        // No band: the split is the plain sign of the output.
+        let driver = SpeedController::new(DriverParameters {
+            coast_band: 0.0,
+            ..pi_only()
+        });
+        assert_relative_eq!(
+            driver.pedals(&inputs(10.0, 10.0, 10.03)).brake,
+            0.3,
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
     fn pedals_are_never_both_pressed_and_stay_within_range() {
         let driver = SpeedController::new(DriverParameters::DEFAULT);
         for k in -300..=300 {
@@ -292,9 +334,9 @@ mod tests {
         // Trace 1.5 m/s higher 1 s ahead: 1.5 m/s² · 0.2 = 0.3 pedal at zero error.
         let p = driver.pedals(&inputs(10.0, 11.5, 10.0));
         assert_relative_eq!(p.accelerator, 0.3, epsilon = 1e-12);
-        // Decelerating trace: brake ahead of the error.
+        // Decelerating trace: brake ahead of the error (output −0.2, past the coast band).
         let p = driver.pedals(&inputs(10.0, 9.0, 10.0));
-        assert_relative_eq!(p.brake, 0.2, epsilon = 1e-12);
+        assert_relative_eq!(p.brake, 0.15 / 0.95, epsilon = 1e-12);
         // Gain 0 switches it off.
         let driver = SpeedController::new(pi_only());
         assert_eq!(driver.pedals(&inputs(10.0, 11.5, 10.0)).accelerator, 0.0);

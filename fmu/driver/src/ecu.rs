@@ -1,30 +1,31 @@
 //! The engine control unit: accelerator pedal → engine torque command, with an idle-speed
-//! governor and a rev limiter.
+//! governor.
 //!
 //! ```text
-//! T_gov = clamp(kp_gov · (ω_idle − ω) + I_gov, T_closed(ω), T_full(ω))
-//! T_cmd = max(pedal · T_full(ω), T_gov)        (ω ≤ ω_max)
-//! T_cmd = T_closed(ω)                          (ω > ω_max: rev limiter)
+//! T_gov = clamp(kp_gov · (ω_idle − ω) + I_gov, T_closed(ω), T_max(ω))
+//! T_cmd = max(pedal · T_max(ω), T_gov, 0)      pedal > 0
+//! T_cmd = T_gov                                pedal = 0
 //! ```
 //!
-//! Far above idle the governor term sits on its lower clamp, the closed-throttle (motoring)
-//! torque, so a released pedal commands the motoring torque: a negative command, on which the
-//! plant decides whether fuel is cut (its fuel cut-off switch and speed). Near and below idle the
-//! governor takes over and holds idle speed, against the torque converter's load at standstill
-//! in gear as well as in neutral. Any pressed pedal commands at least zero torque, since a
-//! fuelled engine is never asked for its motoring torque.
+//! `T_max` is the engine's full-load torque including its rev limiter and `T_closed` its
+//! closed-throttle (motoring) torque, both from the vehicle data through the plant's own
+//! [`Engine`], so the ECU and the plant agree on the limits.
 //!
-//! `I_gov` integrates `ki_gov · (ω_idle − ω)` while the governor sets the command (and is not at
+//! Far above idle the governor term sits on its lower clamp, so a released pedal commands the
+//! motoring torque: a command ≤ 0, on which the plant decides whether fuel is cut (its fuel
+//! cut-off switch and speed) and delivers the motoring torque. Near and below idle the governor
+//! takes over and holds idle speed against the torque converter's load, in gear at standstill
+//! as well as in neutral. A pressed pedal commands at least zero torque: a fuelled engine is
+//! never asked for its motoring torque.
+//!
+//! `I_gov` integrates `ki_gov · (ω_idle − ω)` while the governor sets the command (and is below
 //! full load), and discharges while the engine runs above idle; it stays within
-//! `0..T_full(ω_idle)`, the torque the governor may ever need to carry.
+//! `0..T_max(ω_idle)`, the most the governor may ever need to carry.
 
 use serde::{Deserialize, Serialize};
-use vehicle::table::Table1;
+use vehicle::engine::Engine;
 
-/// rad/s per rpm.
-pub const RAD_PER_S_PER_RPM: f64 = std::f64::consts::PI / 30.0;
-
-/// Idle governor and limits.
+/// Idle governor settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EcuParameters {
     /// Idle speed the governor holds, rad/s.
@@ -33,8 +34,6 @@ pub struct EcuParameters {
     pub governor_kp: f64,
     /// Governor integral gain, N.m per rad of accumulated speed deficit.
     pub governor_ki: f64,
-    /// Above this engine speed the command is the closed-throttle torque, rad/s.
-    pub max_speed: f64,
 }
 
 impl EcuParameters {
@@ -44,15 +43,19 @@ impl EcuParameters {
     pub const DEFAULT_GOVERNOR_KP: f64 = 2.0;
     pub const DEFAULT_GOVERNOR_KI: f64 = 20.0;
 
-    pub fn check(&self) -> Result<(), String> {
-        let positive = [
-            ("ecu.idleSpeed", self.idle_speed),
-            ("engine max speed", self.max_speed),
-        ];
-        for (name, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(format!("{name} = {value}: must be finite and > 0"));
-            }
+    /// The error names the parameter; `max_speed` is the engine's (rad/s).
+    pub fn check(&self, max_speed: f64) -> Result<(), String> {
+        if !(self.idle_speed.is_finite() && self.idle_speed > 0.0) {
+            return Err(format!(
+                "ecu.idleSpeed = {} rad/s: must be finite and > 0",
+                self.idle_speed
+            ));
+        }
+        if self.idle_speed >= max_speed {
+            return Err(format!(
+                "ecu.idleSpeed = {} rad/s: must be below the engine's maximum speed {max_speed} rad/s",
+                self.idle_speed
+            ));
         }
         let non_negative = [
             ("ecu.governorKp", self.governor_kp),
@@ -63,28 +66,15 @@ impl EcuParameters {
                 return Err(format!("{name} = {value}: must be finite and >= 0"));
             }
         }
-        if self.max_speed <= self.idle_speed {
-            return Err(format!(
-                "ecu.idleSpeed = {} rad/s: must be below the engine's maximum speed {} rad/s",
-                self.idle_speed, self.max_speed
-            ));
-        }
         Ok(())
     }
-}
-
-/// The engine's torque limits against speed (rad/s → N.m), from the vehicle data.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TorqueCurves {
-    pub full_load: Table1,
-    pub closed_throttle: Table1,
 }
 
 /// The ECU and its one state, the governor's integral term.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ecu {
     params: EcuParameters,
-    curves: TorqueCurves,
+    engine: Engine,
     /// N.m
     governor_integral: f64,
     /// Upper bound of the integral: full-load torque at idle, N.m.
@@ -92,11 +82,11 @@ pub struct Ecu {
 }
 
 impl Ecu {
-    pub fn new(params: EcuParameters, curves: TorqueCurves) -> Self {
-        let governor_ceiling = curves.full_load.eval(params.idle_speed).max(0.0);
+    pub fn new(params: EcuParameters, engine: Engine) -> Self {
+        let governor_ceiling = engine.max_torque_nm(params.idle_speed).max(0.0);
         Ecu {
             params,
-            curves,
+            engine,
             governor_integral: 0.0,
             governor_ceiling,
         }
@@ -111,9 +101,9 @@ impl Ecu {
         self.governor_integral
     }
 
-    /// Full-load torque at `engine_speed` (rad/s), N.m.
+    /// Full-load torque at `engine_speed` (rad/s), rev limiter included, N.m.
     pub fn full_load_torque(&self, engine_speed: f64) -> f64 {
-        self.curves.full_load.eval(engine_speed)
+        self.engine.max_torque_nm(engine_speed)
     }
 
     /// The governor's unclamped request.
@@ -122,9 +112,6 @@ impl Ecu {
     }
 
     fn command(&self, pedal: f64, engine_speed: f64, full: f64, closed: f64) -> f64 {
-        if engine_speed > self.params.max_speed {
-            return closed;
-        }
         let governor = self
             .governor_request(engine_speed)
             .clamp(closed, full.max(closed));
@@ -139,16 +126,16 @@ impl Ecu {
     /// The torque command for `pedal` (0..1) at `engine_speed` (rad/s) with the current
     /// governor state, N.m.
     pub fn torque_command(&self, pedal: f64, engine_speed: f64) -> f64 {
-        let full = self.curves.full_load.eval(engine_speed);
-        let closed = self.curves.closed_throttle.eval(engine_speed);
+        let full = self.engine.max_torque_nm(engine_speed);
+        let closed = self.engine.closed_throttle_torque_nm(engine_speed);
         self.command(pedal, engine_speed, full, closed)
     }
 
     /// Advance the governor over `step` seconds with the inputs held and return the torque
     /// command at the end of the step, N.m.
     pub fn advance(&mut self, pedal: f64, engine_speed: f64, step: f64) -> f64 {
-        let full = self.curves.full_load.eval(engine_speed);
-        let closed = self.curves.closed_throttle.eval(engine_speed);
+        let full = self.engine.max_torque_nm(engine_speed);
+        let closed = self.engine.closed_throttle_torque_nm(engine_speed);
         let deficit = self.params.idle_speed - engine_speed;
         let request = self.governor_request(engine_speed);
         let governing = request > pedal.clamp(0.0, 1.0) * full;
@@ -166,55 +153,55 @@ impl Ecu {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+    use vehicle::data::VehicleData;
+    use vehicle::units::rpm_to_rad_per_s as rpm;
 
-    fn rpm(value: f64) -> f64 {
-        value * RAD_PER_S_PER_RPM
-    }
-
-    /// Full load 100 N.m at 1000 rpm rising to 160 N.m at 3000 rpm; motoring −10 → −60 N.m.
+    /// The reference engine (full load 158.34 N.m at 2000 rpm, 162.24 N.m at 3000 rpm; motoring
+    /// −37.11 and −60.58 N.m), idle 800 rpm.
     fn ecu() -> Ecu {
-        let speeds = vec![rpm(1000.0), rpm(3000.0), rpm(6000.0)];
-        let curves = TorqueCurves {
-            full_load: Table1::new(speeds.clone(), vec![100.0, 160.0, 150.0]).unwrap(),
-            closed_throttle: Table1::new(speeds, vec![-10.0, -60.0, -150.0]).unwrap(),
-        };
+        let engine = Engine::new(&VehicleData::reference().engine).unwrap();
         Ecu::new(
             EcuParameters {
                 idle_speed: rpm(800.0),
                 governor_kp: EcuParameters::DEFAULT_GOVERNOR_KP,
                 governor_ki: EcuParameters::DEFAULT_GOVERNOR_KI,
-                max_speed: rpm(6000.0),
             },
-            curves,
+            engine,
         )
     }
 
     #[test]
     fn command_is_pedal_times_full_load() {
         let ecu = ecu();
-        assert_relative_eq!(ecu.torque_command(1.0, rpm(3000.0)), 160.0, epsilon = 1e-9);
-        assert_relative_eq!(ecu.torque_command(0.5, rpm(3000.0)), 80.0, epsilon = 1e-9);
-        // 2000 rpm is half-way: full load 130 N.m.
-        assert_relative_eq!(ecu.torque_command(0.25, rpm(2000.0)), 32.5, epsilon = 1e-9);
-        assert_relative_eq!(ecu.full_load_torque(rpm(2000.0)), 130.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(1.0, rpm(3000.0)), 162.24, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.5, rpm(3000.0)), 81.12, epsilon = 1e-9);
+        // 2250 rpm is half-way between 2000 (158.34) and 2500 rpm (165.36).
+        assert_relative_eq!(ecu.full_load_torque(rpm(2250.0)), 161.85, epsilon = 1e-9);
+        assert_relative_eq!(
+            ecu.torque_command(0.25, rpm(2250.0)),
+            40.4625,
+            epsilon = 1e-9
+        );
         // Out-of-range pedals are clamped.
-        assert_relative_eq!(ecu.torque_command(1.7, rpm(3000.0)), 160.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(1.7, rpm(3000.0)), 162.24, epsilon = 1e-9);
     }
 
     #[test]
     fn released_pedal_above_idle_commands_the_motoring_torque() {
         let ecu = ecu();
-        assert_relative_eq!(ecu.torque_command(0.0, rpm(3000.0)), -60.0, epsilon = 1e-9);
-        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -35.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(3000.0)), -60.58, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -37.11, epsilon = 1e-9);
         // A pressed pedal never asks for negative torque.
         assert!(ecu.torque_command(1e-6, rpm(3000.0)) >= 0.0);
     }
 
     #[test]
-    fn rev_limiter_cuts_to_closed_throttle() {
+    fn full_load_includes_the_rev_limiter() {
         let ecu = ecu();
-        assert_relative_eq!(ecu.torque_command(1.0, rpm(6000.0)), 150.0, epsilon = 1e-9);
-        assert_relative_eq!(ecu.torque_command(1.0, rpm(6100.0)), -150.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(1.0, rpm(6000.0)), 151.32, epsilon = 1e-9);
+        // 100 rpm above the 6000 rpm limit the engine is down to motoring: the pedal gets 0,
+        // which the plant treats as a closed throttle.
+        assert_eq!(ecu.torque_command(1.0, rpm(6100.0)), 0.0);
     }
 
     #[test]
@@ -225,9 +212,10 @@ mod tests {
         assert_relative_eq!(below, 2.0 * rpm(100.0), epsilon = 1e-9);
         // The larger of pedal and governor: a light pedal does not drop the engine below idle.
         assert_relative_eq!(ecu.torque_command(0.1, rpm(700.0)), below, epsilon = 1e-9);
-        assert_relative_eq!(ecu.torque_command(0.5, rpm(700.0)), 50.0, epsilon = 1e-9);
-        // Never more than full load, however far below idle.
-        assert_relative_eq!(ecu.torque_command(0.0, 0.0), 100.0, epsilon = 1e-9);
+        // 700 rpm: full load 112.32 + 0.4 · (134.16 − 112.32) = 121.056 N.m.
+        assert_relative_eq!(ecu.torque_command(0.5, rpm(700.0)), 60.528, epsilon = 1e-9);
+        // Never more than full load, however far below idle (112.32 N.m at 500 rpm and below).
+        assert_relative_eq!(ecu.torque_command(0.0, 0.0), 112.32, epsilon = 1e-9);
     }
 
     /// An engine of inertia 0.1 kg.m² driving a load that the governor must carry.
@@ -247,16 +235,23 @@ mod tests {
         speed
     }
 
+    /// Torque converter at stall: 7.2558e-5 N.m/rpm² · n², 46.4 N.m at 800 rpm.
+    fn stall_load(speed: f64) -> f64 {
+        7.2558e-5 * (speed / rpm(1.0)).powi(2)
+    }
+
     #[test]
     fn governor_holds_idle_against_a_converter_load() {
-        // Torque converter at stall: 7.26e-5 N.m/rpm² · n², 46 N.m at 800 rpm.
-        let stall = |w: f64| 7.2558e-5 * (w / RAD_PER_S_PER_RPM).powi(2);
         for step in [0.01, 0.02, 0.05] {
             let mut ecu = ecu();
-            let speed = run_idle(&mut ecu, stall, 10.0, step);
+            let speed = run_idle(&mut ecu, stall_load, 10.0, step);
             assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(2.0));
             // The integral carries the load, so there is no droop.
-            assert_relative_eq!(ecu.governor_integral(), stall(rpm(800.0)), epsilon = 0.5);
+            assert_relative_eq!(
+                ecu.governor_integral(),
+                stall_load(rpm(800.0)),
+                epsilon = 0.5
+            );
         }
     }
 
@@ -278,39 +273,35 @@ mod tests {
             command = ecu.advance(0.0, speed, 0.01);
         }
         // The dip stays within 250 rpm (no stall) and idle is back within 3 s.
-        assert!(
-            lowest > rpm(550.0),
-            "dipped to {} rpm",
-            lowest / RAD_PER_S_PER_RPM
-        );
+        assert!(lowest > rpm(550.0), "dipped to {} rpm", lowest / rpm(1.0));
         assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(5.0));
     }
 
     #[test]
     fn governor_integral_discharges_above_idle() {
         let mut ecu = ecu();
-        let stall = |w: f64| 7.2558e-5 * (w / RAD_PER_S_PER_RPM).powi(2);
-        run_idle(&mut ecu, stall, 5.0, 0.01);
+        run_idle(&mut ecu, stall_load, 5.0, 0.01);
         assert!(ecu.governor_integral() > 40.0);
         // Driving at 2000 rpm: gone within 0.1 s, so coasting down commands the motoring torque.
         for _ in 0..10 {
             ecu.advance(0.3, rpm(2000.0), 0.01);
         }
         assert_eq!(ecu.governor_integral(), 0.0);
-        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -35.0, epsilon = 1e-9);
+        assert_relative_eq!(ecu.torque_command(0.0, rpm(2000.0)), -37.11, epsilon = 1e-9);
     }
 
     #[test]
     fn parameters_out_of_range_are_named() {
+        let max = rpm(6000.0);
         let mut p = *ecu().parameters();
         p.idle_speed = -1.0;
-        assert!(p.check().unwrap_err().contains("ecu.idleSpeed"));
+        assert!(p.check(max).unwrap_err().contains("ecu.idleSpeed"));
         let mut p = *ecu().parameters();
         p.governor_ki = f64::NAN;
-        assert!(p.check().unwrap_err().contains("ecu.governorKi"));
+        assert!(p.check(max).unwrap_err().contains("ecu.governorKi"));
         let mut p = *ecu().parameters();
-        p.idle_speed = p.max_speed + 1.0;
-        assert!(p.check().unwrap_err().contains("maximum speed"));
-        assert_eq!(ecu().parameters().check(), Ok(()));
+        p.idle_speed = max + 1.0;
+        assert!(p.check(max).unwrap_err().contains("maximum speed"));
+        assert_eq!(ecu().parameters().check(max), Ok(()));
     }
 }

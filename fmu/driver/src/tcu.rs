@@ -16,13 +16,18 @@
 
 use serde::{Deserialize, Serialize};
 use vehicle::data::ShiftScheduleData;
+use vehicle::engine::Engine;
 use vehicle::table::Table1;
-
-/// m/s per mph.
-pub const MPS_PER_MPH: f64 = 0.44704;
+use vehicle::units::M_PER_S_PER_MPH;
 
 /// Tolerance on timer comparisons: timers are sums of steps.
 const TIME_EPSILON: f64 = 1e-9;
+
+/// Relative allowance for the error of the predicted pedal after a shift (the converter's
+/// slip and torque multiplication change with the gear, which the prediction ignores). With
+/// the reference car, 0.2 removed the up-down shift pairs within 5 s that 0.1 still left on
+/// UDDS and HWFET.
+pub const PEDAL_PREDICTION_MARGIN: f64 = 0.2;
 
 /// Shift thresholds as vehicle speed (m/s) against accelerator pedal (fraction 0..1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,14 +36,32 @@ pub struct ShiftSchedule {
     up: Vec<Table1>,
     /// `down[g - 2]`: leave gear g downwards below this speed (gears 2..n).
     down: Vec<Table1>,
+    /// `gear_ratios[g - 1]`: ratio of gear g.
+    gear_ratios: Vec<f64>,
+    /// The engine's torque limits, to predict the pedal after a shift.
+    engine: Engine,
 }
 
 impl ShiftSchedule {
-    /// Build from the vehicle file's schedule (mph against pedal %), for `gear_count` gears.
-    /// The error names the field.
-    pub fn from_data(data: &ShiftScheduleData, gear_count: usize) -> Result<Self, String> {
+    /// Build from the vehicle file's schedule (mph against pedal %) for a gearbox with these
+    /// ratios (input / output speed, gears 1..n). The error names the field.
+    pub fn from_data(
+        data: &ShiftScheduleData,
+        gear_ratios: &[f64],
+        engine: Engine,
+    ) -> Result<Self, String> {
+        let gear_count = gear_ratios.len();
         if gear_count < 1 {
             return Err("transmission.gear_ratios: needs at least one gear".to_string());
+        }
+        if let Some((i, r)) = gear_ratios
+            .iter()
+            .enumerate()
+            .find(|(_, r)| !(r.is_finite() && **r > 0.0))
+        {
+            return Err(format!(
+                "transmission.gear_ratios[{i}] = {r}: must be finite and > 0"
+            ));
         }
         let curves = |pedal_pct: &[f64], mph: &[Vec<f64>], field: &str| {
             if mph.len() != gear_count - 1 {
@@ -57,7 +80,7 @@ impl ShiftSchedule {
                             "shift_schedule.{field}_mph[{i}]: speed {bad} mph must be finite and >= 0"
                         ));
                     }
-                    let speeds = curve.iter().map(|v| v * MPS_PER_MPH).collect();
+                    let speeds = curve.iter().map(|v| v * M_PER_S_PER_MPH).collect();
                     Table1::new(pedal.clone(), speeds).map_err(|e| {
                         format!("shift_schedule.{field}_pedal_pct / {field}_mph[{i}]: {e}")
                     })
@@ -80,14 +103,19 @@ impl ShiftSchedule {
                          is not above the downshift speed of gear {} ({:.1} mph)",
                         pedal * 100.0,
                         i + 1,
-                        up_curve.eval(pedal) / MPS_PER_MPH,
+                        up_curve.eval(pedal) / M_PER_S_PER_MPH,
                         i + 2,
-                        down_curve.eval(pedal) / MPS_PER_MPH
+                        down_curve.eval(pedal) / M_PER_S_PER_MPH
                     ));
                 }
             }
         }
-        Ok(ShiftSchedule { up, down })
+        Ok(ShiftSchedule {
+            up,
+            down,
+            gear_ratios: gear_ratios.to_vec(),
+            engine,
+        })
     }
 
     /// Number of forward gears.
@@ -105,6 +133,37 @@ impl ShiftSchedule {
     pub fn downshift_speed(&self, gear: i32, pedal: f64) -> Option<f64> {
         let index = usize::try_from(gear - 2).ok()?;
         self.down.get(index).map(|t| t.eval(pedal))
+    }
+
+    fn ratio(&self, gear: i32) -> Option<f64> {
+        usize::try_from(gear - 1)
+            .ok()
+            .and_then(|i| self.gear_ratios.get(i).copied())
+    }
+
+    /// The pedal expected in gear `to` for the same wheel torque as `pedal` in gear `from` at
+    /// `engine_speed` (rad/s): the engine torque scales with the inverse ratio, and so does the
+    /// engine speed, which moves along the full-load curve (rev limiter included). `None` when
+    /// gear `to` would take the engine above its maximum speed or cannot give the torque.
+    pub fn pedal_after_shift(
+        &self,
+        pedal: f64,
+        from: i32,
+        to: i32,
+        engine_speed: f64,
+    ) -> Option<f64> {
+        let (from_ratio, to_ratio) = (self.ratio(from)?, self.ratio(to)?);
+        let speed_after = engine_speed * to_ratio / from_ratio;
+        if speed_after > self.engine.max_speed_rad_s() {
+            return None;
+        }
+        let torque = pedal * self.engine.max_torque_nm(engine_speed).max(0.0);
+        let torque_after = torque * from_ratio / to_ratio;
+        let full_after = self.engine.max_torque_nm(speed_after);
+        if full_after <= 0.0 {
+            return None;
+        }
+        Some((torque_after / full_after).clamp(0.0, 1.0))
     }
 }
 
@@ -149,6 +208,8 @@ pub struct TcuInputs {
     pub braking: bool,
     /// The driver holds the car at standstill.
     pub standstill_hold: bool,
+    /// rad/s
+    pub engine_speed: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -210,22 +271,46 @@ impl Tcu {
         }
         let pedal = inputs.accelerator_pedal;
         let speed = inputs.vehicle_speed;
-        if !inputs.braking
-            && self
-                .schedule
-                .upshift_speed(self.gear, pedal)
-                .is_some_and(|up| speed > up)
-        {
-            return self.gear + 1;
+        let gear = self.gear;
+        let schedule = &self.schedule;
+        // Each shift must leave the car where the new gear's own curve would not send it back
+        // at once with the pedal that gear will need: the pedal follows the ratio, so without
+        // this check a closed-loop driver makes the gears hunt (for example an upshift at 30 %
+        // pedal needing 60 % in the next gear, which is below that gear's kick-down point).
+        let engine_speed = inputs.engine_speed;
+        let margin = PEDAL_PREDICTION_MARGIN;
+        let up = schedule
+            .upshift_speed(gear, pedal)
+            .is_some_and(|up| speed > up);
+        if up && !inputs.braking {
+            let stays = match schedule.pedal_after_shift(pedal, gear, gear + 1, engine_speed) {
+                Some(next_pedal) => schedule
+                    .downshift_speed(gear + 1, (next_pedal * (1.0 + margin)).min(1.0))
+                    .is_none_or(|down| speed >= down),
+                None => false,
+            };
+            if stays {
+                return gear + 1;
+            }
         }
-        if self
-            .schedule
-            .downshift_speed(self.gear, pedal)
-            .is_some_and(|down| speed < down)
-        {
-            return self.gear - 1;
+        let down = schedule
+            .downshift_speed(gear, pedal)
+            .is_some_and(|down| speed < down);
+        if down {
+            // A floored pedal asks for more than the gear gives: how much more is unknown, so a
+            // kick-down is not second-guessed (only kept below the engine's maximum speed).
+            let stays = match schedule.pedal_after_shift(pedal, gear, gear - 1, engine_speed) {
+                Some(_) if pedal >= 1.0 => true,
+                Some(next_pedal) => schedule
+                    .upshift_speed(gear - 1, next_pedal * (1.0 - margin))
+                    .is_none_or(|up| speed <= up),
+                None => false,
+            };
+            if stays {
+                return gear - 1;
+            }
         }
-        self.gear
+        gear
     }
 
     /// Advance the timers over `step` seconds with `inputs` held and return the gear command
@@ -259,39 +344,46 @@ impl Tcu {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+    use vehicle::data::VehicleData;
+    use vehicle::units::rpm_to_rad_per_s;
 
-    /// The reference schedule (MATLAB sf_car shift logic), mph against pedal %.
-    fn reference_schedule_data() -> ShiftScheduleData {
-        ShiftScheduleData {
-            up_pedal_pct: vec![0.0, 25.0, 35.0, 50.0, 90.0, 100.0],
-            up_mph: vec![
-                vec![10.0, 10.0, 15.0, 23.0, 40.0, 40.0],
-                vec![30.0, 30.0, 30.0, 41.0, 70.0, 70.0],
-                vec![50.0, 50.0, 50.0, 60.0, 100.0, 100.0],
-            ],
-            down_pedal_pct: vec![0.0, 5.0, 40.0, 50.0, 90.0, 100.0],
-            down_mph: vec![
-                vec![5.0, 5.0, 5.0, 5.0, 30.0, 30.0],
-                vec![20.0, 20.0, 25.0, 30.0, 50.0, 50.0],
-                vec![35.0, 35.0, 40.0, 50.0, 80.0, 80.0],
-            ],
-        }
-    }
-
+    /// The reference car: gears 3.06 / 1.62 / 1.0 / 0.7, final drive 3.73, wheel 0.35 m; the
+    /// MATLAB sf_car schedule (see `thresholds_come_from_the_table_in_si_units`).
     fn schedule() -> ShiftSchedule {
-        ShiftSchedule::from_data(&reference_schedule_data(), 4).unwrap()
+        let car = VehicleData::reference();
+        let engine = Engine::new(&car.engine).unwrap();
+        ShiftSchedule::from_data(&car.shift_schedule, &car.transmission.gear_ratios, engine)
+            .unwrap()
     }
 
     fn tcu(params: TcuParameters) -> Tcu {
         Tcu::new(params, schedule(), false)
     }
 
-    fn drive(speed_mph: f64, pedal: f64) -> TcuInputs {
+    /// Driving at `mph` with `pedal`, the engine turning with the wheels in the current gear
+    /// (no converter slip; idle speed in neutral).
+    fn at(t: &Tcu, mph: f64, pedal: f64) -> TcuInputs {
+        let vehicle_speed = mph * M_PER_S_PER_MPH;
+        let engine_speed = match t.gear() {
+            0 => rpm_to_rad_per_s(800.0),
+            g => vehicle_speed / 0.35 * t.schedule().ratio(g).unwrap() * 3.73,
+        };
         TcuInputs {
-            vehicle_speed: speed_mph * MPS_PER_MPH,
+            vehicle_speed,
             accelerator_pedal: pedal,
             braking: false,
             standstill_hold: false,
+            engine_speed,
+        }
+    }
+
+    fn held() -> TcuInputs {
+        TcuInputs {
+            vehicle_speed: 0.0,
+            accelerator_pedal: 0.0,
+            braking: true,
+            standstill_hold: true,
+            engine_speed: rpm_to_rad_per_s(800.0),
         }
     }
 
@@ -303,22 +395,37 @@ mod tests {
         }
     }
 
+    /// Drives at (mph, pedal) for `seconds` in steps of 0.01 s, returns the last gear.
+    fn hold_for(t: &mut Tcu, mph: f64, pedal: f64, seconds: f64) -> i32 {
+        for _ in 0..(seconds / 0.01).round() as usize {
+            let inputs = at(t, mph, pedal);
+            t.advance(&inputs, 0.01);
+        }
+        t.gear()
+    }
+
+    /// One step at (mph, pedal), returns the gear.
+    fn step(t: &mut Tcu, mph: f64, pedal: f64) -> i32 {
+        let inputs = at(t, mph, pedal);
+        t.advance(&inputs, 0.01)
+    }
+
     #[test]
     fn thresholds_come_from_the_table_in_si_units() {
         let s = schedule();
         assert_eq!(s.gear_count(), 4);
         // 1 → 2 at 50 % pedal: 23 mph; half-way between 50 and 90 %: (23 + 40) / 2 mph.
-        assert_relative_eq!(s.upshift_speed(1, 0.5).unwrap(), 23.0 * MPS_PER_MPH);
+        assert_relative_eq!(s.upshift_speed(1, 0.5).unwrap(), 23.0 * M_PER_S_PER_MPH);
         assert_relative_eq!(
             s.upshift_speed(1, 0.7).unwrap(),
-            31.5 * MPS_PER_MPH,
+            31.5 * M_PER_S_PER_MPH,
             epsilon = 1e-12
         );
-        assert_relative_eq!(s.upshift_speed(3, 1.0).unwrap(), 100.0 * MPS_PER_MPH);
-        assert_relative_eq!(s.downshift_speed(4, 0.0).unwrap(), 35.0 * MPS_PER_MPH);
+        assert_relative_eq!(s.upshift_speed(3, 1.0).unwrap(), 100.0 * M_PER_S_PER_MPH);
+        assert_relative_eq!(s.downshift_speed(4, 0.0).unwrap(), 35.0 * M_PER_S_PER_MPH);
         assert_relative_eq!(
             s.downshift_speed(3, 0.45).unwrap(),
-            27.5 * MPS_PER_MPH,
+            27.5 * M_PER_S_PER_MPH,
             epsilon = 1e-12
         );
         assert_eq!(s.upshift_speed(4, 0.5), None);
@@ -327,55 +434,107 @@ mod tests {
     }
 
     #[test]
-    fn upshifts_at_the_scheduled_speed_for_the_pedal() {
-        // At 50 % pedal: 1→2 at 23 mph, 2→3 at 41 mph, 3→4 at 60 mph.
+    fn pedal_after_a_shift_follows_the_ratio_and_the_full_load_curve() {
+        let s = schedule();
+        // 2000 rpm in 2nd (full load 158.34 N.m) → 1234.6 rpm in 3rd (full load 134.16 +
+        // 0.4691 · 12.48 = 140.02 N.m): 0.3 · 158.34 · 1.62 / 140.02 = 0.5496.
+        let p = s
+            .pedal_after_shift(0.3, 2, 3, rpm_to_rad_per_s(2000.0))
+            .unwrap();
+        let full_3rd = 134.16 + (2000.0 / 1.62 - 1000.0) / 500.0 * (146.64 - 134.16);
+        assert_relative_eq!(p, 0.3 * 158.34 * 1.62 / full_3rd, epsilon = 1e-9);
+        // More than full load is needed: clamped to the floor.
+        assert_eq!(
+            s.pedal_after_shift(0.9, 1, 2, rpm_to_rad_per_s(3000.0)),
+            Some(1.0)
+        );
+        // A downshift that would take the engine past 6000 rpm is not possible.
+        assert_eq!(
+            s.pedal_after_shift(1.0, 3, 2, rpm_to_rad_per_s(4000.0)),
+            None
+        );
+        assert_eq!(s.pedal_after_shift(0.5, 4, 5, 300.0), None);
+    }
+
+    #[test]
+    fn upshifts_at_the_scheduled_speed_for_a_light_pedal() {
+        // At 10 % pedal: 1→2 at 10 mph, 2→3 at 30 mph, 3→4 at 50 mph (the next gear needs a
+        // pedal well below its kick-down points).
         let mut t = tcu(immediate());
-        assert_eq!(t.advance(&drive(22.9, 0.5), 0.01), 1);
-        assert_eq!(t.advance(&drive(23.1, 0.5), 0.01), 2);
-        assert_eq!(t.advance(&drive(40.9, 0.5), 0.01), 2);
-        assert_eq!(t.advance(&drive(41.1, 0.5), 0.01), 3);
-        assert_eq!(t.advance(&drive(59.9, 0.5), 0.01), 3);
-        assert_eq!(t.advance(&drive(60.1, 0.5), 0.01), 4);
-        assert_eq!(t.advance(&drive(120.0, 1.0), 0.01), 4);
+        assert_eq!(step(&mut t, 9.9, 0.1), 1);
+        assert_eq!(step(&mut t, 10.1, 0.1), 2);
+        assert_eq!(step(&mut t, 29.9, 0.1), 2);
+        assert_eq!(step(&mut t, 30.1, 0.1), 3);
+        assert_eq!(step(&mut t, 49.9, 0.1), 3);
+        assert_eq!(step(&mut t, 50.1, 0.1), 4);
+        assert_eq!(step(&mut t, 120.0, 1.0), 4);
         // At full pedal 1st is held to 40 mph.
         let mut t = tcu(immediate());
-        assert_eq!(t.advance(&drive(39.9, 1.0), 0.01), 1);
-        assert_eq!(t.advance(&drive(40.1, 1.0), 0.01), 2);
+        assert_eq!(step(&mut t, 39.9, 1.0), 1);
+        assert_eq!(step(&mut t, 40.1, 1.0), 2);
+    }
+
+    #[test]
+    fn upshift_waits_while_the_next_gear_would_kick_down_again() {
+        // 1→2 is scheduled at 23 mph for 50 % pedal, but 2nd would need about 95 % pedal for
+        // the same wheel torque, and at that pedal 2nd is left below 30 mph: the upshift waits
+        // until 30 mph.
+        let mut t = tcu(immediate());
+        assert_eq!(step(&mut t, 23.5, 0.5), 1);
+        assert_eq!(step(&mut t, 29.5, 0.5), 1);
+        assert_eq!(step(&mut t, 30.1, 0.5), 2);
     }
 
     #[test]
     fn downshifts_at_the_scheduled_speed_and_kicks_down_on_full_pedal() {
         let mut t = tcu(immediate());
-        for speed in [15.0, 35.0, 55.0] {
-            t.advance(&drive(speed, 0.1), 0.01);
+        for mph in [15.0, 35.0, 55.0] {
+            step(&mut t, mph, 0.1);
         }
         assert_eq!(t.gear(), 4);
         // At 0 % pedal: 4→3 below 35 mph, 3→2 below 20, 2→1 below 5.
-        assert_eq!(t.advance(&drive(35.1, 0.0), 0.01), 4);
-        assert_eq!(t.advance(&drive(34.9, 0.0), 0.01), 3);
-        assert_eq!(t.advance(&drive(20.1, 0.0), 0.01), 3);
-        assert_eq!(t.advance(&drive(19.9, 0.0), 0.01), 2);
-        assert_eq!(t.advance(&drive(5.1, 0.0), 0.01), 2);
-        assert_eq!(t.advance(&drive(4.9, 0.0), 0.01), 1);
+        assert_eq!(step(&mut t, 35.1, 0.0), 4);
+        assert_eq!(step(&mut t, 34.9, 0.0), 3);
+        assert_eq!(step(&mut t, 20.1, 0.0), 3);
+        assert_eq!(step(&mut t, 19.9, 0.0), 2);
+        assert_eq!(step(&mut t, 5.1, 0.0), 2);
+        assert_eq!(step(&mut t, 4.9, 0.0), 1);
         // Kick-down: 4th at 60 mph drops to 3rd when the pedal goes to the floor (< 80 mph).
         let mut t = tcu(immediate());
-        for speed in [15.0, 35.0, 60.0] {
-            t.advance(&drive(speed, 0.1), 0.01);
+        for mph in [15.0, 35.0, 60.0] {
+            step(&mut t, mph, 0.1);
         }
         assert_eq!(t.gear(), 4);
-        assert_eq!(t.advance(&drive(60.0, 0.3), 0.01), 4);
-        assert_eq!(t.advance(&drive(60.0, 1.0), 0.01), 3);
+        assert_eq!(step(&mut t, 60.0, 0.3), 4);
+        assert_eq!(step(&mut t, 60.0, 1.0), 3);
+    }
+
+    #[test]
+    fn downshift_never_overspeeds_the_engine() {
+        // 3rd at 40 mph, floored: the schedule asks for 2nd (below 50 mph). With the engine at
+        // 2000 rpm 2nd is fine; at 5000 rpm (converter slipping) 2nd would mean 8100 rpm.
+        let mut t = tcu(immediate());
+        step(&mut t, 15.0, 0.1);
+        step(&mut t, 35.0, 0.1);
+        assert_eq!(t.gear(), 3);
+        let floored = |rpm: f64| TcuInputs {
+            engine_speed: rpm_to_rad_per_s(rpm),
+            ..at(&t, 40.0, 1.0)
+        };
+        let (high, low) = (floored(5000.0), floored(2000.0));
+        assert_eq!(t.advance(&high, 0.01), 3);
+        assert_eq!(t.advance(&low, 0.01), 2);
     }
 
     #[test]
     fn hysteresis_between_up_and_down_curves() {
         // Upshifted 1→2 at 10 mph with a light pedal; 2nd is only left below 5 mph.
         let mut t = tcu(immediate());
-        assert_eq!(t.advance(&drive(10.5, 0.1), 0.01), 2);
-        for speed in [9.0, 7.0, 5.5] {
-            assert_eq!(t.advance(&drive(speed, 0.1), 0.01), 2);
+        assert_eq!(step(&mut t, 10.5, 0.1), 2);
+        for mph in [9.0, 7.0, 5.5] {
+            assert_eq!(step(&mut t, mph, 0.1), 2);
         }
-        assert_eq!(t.advance(&drive(4.5, 0.1), 0.01), 1);
+        assert_eq!(step(&mut t, 4.5, 0.1), 1);
     }
 
     #[test]
@@ -387,14 +546,10 @@ mod tests {
         };
         let mut t = tcu(params);
         // 0.4 s above the 1→2 point, one sample below, then above again: the count restarts.
-        for _ in 0..40 {
-            assert_eq!(t.advance(&drive(12.0, 0.1), 0.01), 1);
-        }
-        assert_eq!(t.advance(&drive(9.0, 0.1), 0.01), 1);
-        for _ in 0..49 {
-            assert_eq!(t.advance(&drive(12.0, 0.1), 0.01), 1);
-        }
-        assert_eq!(t.advance(&drive(12.0, 0.1), 0.01), 2);
+        assert_eq!(hold_for(&mut t, 12.0, 0.1, 0.4), 1);
+        assert_eq!(step(&mut t, 9.0, 0.1), 1);
+        assert_eq!(hold_for(&mut t, 12.0, 0.1, 0.49), 1);
+        assert_eq!(step(&mut t, 12.0, 0.1), 2);
     }
 
     #[test]
@@ -412,7 +567,7 @@ mod tests {
         let mut gear = t.gear();
         for n in 1..=950 {
             let time = f64::from(n) * 0.01;
-            let g = t.advance(&drive(10.0 * (time - 0.01), 1.0), 0.01);
+            let g = step(&mut t, 10.0 * (time - 0.01), 1.0);
             if g != gear {
                 shifts.push((time, g));
                 gear = g;
@@ -430,20 +585,16 @@ mod tests {
 
     #[test]
     fn no_hunting_when_speed_oscillates_around_a_threshold() {
-        // Speed ±1 mph about the 2→3 point at 30 % pedal (30 mph), 2 s period, for 60 s: one
-        // upshift and then 3rd is kept (3rd is only left below 23.6 mph).
+        // Speed ±1 mph about the 2→3 point at 20 % pedal (30 mph), 2 s period, for 60 s: one
+        // upshift and then 3rd is kept (3rd is only left below 21.4 mph at 20 %).
         let mut t = tcu(TcuParameters::DEFAULT);
-        for speed in [12.0, 20.0] {
-            for _ in 0..300 {
-                t.advance(&drive(speed, 0.3), 0.01);
-            }
-        }
-        assert_eq!(t.gear(), 2);
+        hold_for(&mut t, 12.0, 0.2, 3.0);
+        assert_eq!(hold_for(&mut t, 20.0, 0.2, 3.0), 2);
         let mut shifts = 0;
         let mut gear = t.gear();
         for n in 0..6000 {
             let phase = f64::from(n) * 0.01 * std::f64::consts::PI;
-            let g = t.advance(&drive(30.0 + phase.sin(), 0.3), 0.01);
+            let g = step(&mut t, 30.0 + phase.sin(), 0.2);
             if g != gear {
                 shifts += 1;
                 gear = g;
@@ -453,15 +604,35 @@ mod tests {
     }
 
     #[test]
+    fn no_hunting_when_the_pedal_follows_the_gear() {
+        // A closed-loop driver asking for a constant wheel torque: the pedal in gear g is
+        // demand / (ratio_g · 160 N.m), 0.42 in 1st and 0.79 in 2nd. The schedule alone would
+        // upshift at 18.8 mph (1st at 42 %) and kick straight back down (2nd at 79 % is left
+        // below 23 mph). Sweeping 15 → 40 mph in 50 s gives one upshift and no downshift.
+        let ratios: [f64; 4] = [3.06, 1.62, 1.0, 0.7];
+        let demand = 0.42 * 3.06 * 160.0;
+        let pedal = |gear: i32| (demand / (ratios[(gear - 1) as usize] * 160.0)).min(1.0);
+        let mut t = tcu(TcuParameters::DEFAULT);
+        let mut gears = vec![t.gear()];
+        for n in 0..5000 {
+            let mph = 15.0 + 25.0 * f64::from(n) / 5000.0;
+            let p = pedal(t.gear());
+            let g = step(&mut t, mph, p);
+            if g != *gears.last().unwrap() {
+                gears.push(g);
+            }
+        }
+        assert_eq!(gears, [1, 2]);
+    }
+
+    #[test]
     fn pedal_pumping_cannot_shift_faster_than_the_dwell_time() {
         // At 60 mph a pedal alternating between 30 % and the floor every 0.5 s asks for 3rd and
         // 4th in turn (kick-down at full pedal, upshift above 50 mph at 30 %): with a dwell
         // of 2 s, shifts are at least 2 s apart.
         let mut t = tcu(TcuParameters::DEFAULT);
-        for speed in [15.0, 35.0, 55.0, 60.0] {
-            for _ in 0..300 {
-                t.advance(&drive(speed, 0.3), 0.01);
-            }
+        for mph in [15.0, 35.0, 55.0, 60.0] {
+            hold_for(&mut t, mph, 0.3, 3.0);
         }
         assert_eq!(t.gear(), 4);
         let mut last_shift = None::<f64>;
@@ -470,7 +641,7 @@ mod tests {
         for n in 0..3000 {
             let time = f64::from(n) * 0.01;
             let pedal = if (n / 50) % 2 == 0 { 1.0 } else { 0.3 };
-            let g = t.advance(&drive(60.0, pedal), 0.01);
+            let g = step(&mut t, 60.0, pedal);
             if g != gear {
                 if let Some(last) = last_shift {
                     assert!(time - last >= 2.0 - 1e-9, "shifts {last} s and {time} s");
@@ -490,25 +661,21 @@ mod tests {
     #[test]
     fn braking_to_a_stop_never_upshifts_and_ends_in_first() {
         let mut t = tcu(TcuParameters::DEFAULT);
-        for speed in [15.0, 35.0, 55.0, 60.0] {
-            for _ in 0..300 {
-                t.advance(&drive(speed, 0.3), 0.01);
-            }
+        for mph in [15.0, 35.0, 55.0, 60.0] {
+            hold_for(&mut t, mph, 0.3, 3.0);
         }
         assert_eq!(t.gear(), 4);
         // Brake from 60 mph to rest at 3 m/s² (9 s); then held at standstill.
         let mut gear = t.gear();
         for n in 0..1000 {
-            let speed = (60.0 * MPS_PER_MPH - 0.03 * f64::from(n)).max(0.0);
-            let g = t.advance(
-                &TcuInputs {
-                    vehicle_speed: speed,
-                    accelerator_pedal: 0.0,
-                    braking: true,
-                    standstill_hold: speed < 0.1,
-                },
-                0.01,
-            );
+            let speed = (60.0 * M_PER_S_PER_MPH - 0.03 * f64::from(n)).max(0.0);
+            let inputs = TcuInputs {
+                accelerator_pedal: 0.0,
+                braking: true,
+                standstill_hold: speed < 0.05,
+                ..at(&t, speed / M_PER_S_PER_MPH, 0.0)
+            };
+            let g = t.advance(&inputs, 0.01);
             assert!(g <= gear, "upshift {gear} → {g} while braking");
             gear = g;
         }
@@ -517,39 +684,26 @@ mod tests {
         let mut t = tcu(immediate());
         let braking_at_12_mph = TcuInputs {
             braking: true,
-            ..drive(12.0, 0.0)
+            ..at(&t, 12.0, 0.0)
         };
         assert_eq!(t.advance(&braking_at_12_mph, 0.01), 1);
     }
 
     #[test]
     fn standstill_hold_goes_to_first_directly() {
-        // A hard stop leaves 3rd engaged at rest; once held, 1st is engaged after the delay.
+        // A hard stop leaves 3rd engaged at rest; once held, 1st is engaged at once.
         let mut t = tcu(immediate());
-        for speed in [15.0, 35.0] {
-            t.advance(&drive(speed, 0.1), 0.01);
-        }
+        step(&mut t, 15.0, 0.1);
+        step(&mut t, 35.0, 0.1);
         assert_eq!(t.gear(), 3);
-        let held = TcuInputs {
-            vehicle_speed: 0.0,
-            accelerator_pedal: 0.0,
-            braking: true,
-            standstill_hold: true,
-        };
-        assert_eq!(t.advance(&held, 0.01), 1);
+        assert_eq!(t.advance(&held(), 0.01), 1);
     }
 
     #[test]
     fn neutral_at_standstill_only_when_asked_and_launch_is_immediate() {
-        let held = TcuInputs {
-            vehicle_speed: 0.0,
-            accelerator_pedal: 0.0,
-            braking: true,
-            standstill_hold: true,
-        };
         let mut t = tcu(TcuParameters::DEFAULT);
         for _ in 0..1000 {
-            assert_eq!(t.advance(&held, 0.01), 1);
+            assert_eq!(t.advance(&held(), 0.01), 1);
         }
         let params = TcuParameters {
             neutral_at_standstill: true,
@@ -558,13 +712,13 @@ mod tests {
         // Starting held: neutral from the start.
         let mut t = Tcu::new(params, schedule(), true);
         assert_eq!(t.gear(), 0);
-        assert_eq!(t.advance(&held, 0.01), 0);
+        assert_eq!(t.advance(&held(), 0.01), 0);
         // Released: 1st at once, without waiting for the dwell time.
-        assert_eq!(t.advance(&drive(0.0, 0.4), 0.01), 1);
-        // Stopped again: neutral after dwell time (2 s) and delay.
+        assert_eq!(step(&mut t, 0.0, 0.4), 1);
+        // Stopped again: neutral after the dwell time (2 s).
         let mut neutral_at = None;
         for n in 1..=300 {
-            if t.advance(&held, 0.01) == 0 && neutral_at.is_none() {
+            if t.advance(&held(), 0.01) == 0 && neutral_at.is_none() {
                 neutral_at = Some(f64::from(n) * 0.01);
             }
         }
@@ -575,30 +729,32 @@ mod tests {
 
     #[test]
     fn malformed_schedules_are_refused_naming_the_field() {
-        let mut data = reference_schedule_data();
+        let car = VehicleData::reference();
+        let engine = Engine::new(&car.engine).unwrap();
+        let ratios = &car.transmission.gear_ratios;
+        let build = |data: &ShiftScheduleData| {
+            ShiftSchedule::from_data(data, ratios, engine.clone()).unwrap_err()
+        };
+        let mut data = car.shift_schedule.clone();
         data.up_mph.pop();
-        let err = ShiftSchedule::from_data(&data, 4).unwrap_err();
-        assert!(err.contains("shift_schedule.up_mph"), "{err}");
-        let mut data = reference_schedule_data();
+        assert!(build(&data).contains("shift_schedule.up_mph"));
+        let mut data = car.shift_schedule.clone();
         data.down_mph[1].pop();
-        let err = ShiftSchedule::from_data(&data, 4).unwrap_err();
-        assert!(err.contains("down_mph[1]"), "{err}");
-        let mut data = reference_schedule_data();
+        assert!(build(&data).contains("down_mph[1]"));
+        let mut data = car.shift_schedule.clone();
         data.up_pedal_pct[2] = 10.0;
-        let err = ShiftSchedule::from_data(&data, 4).unwrap_err();
-        assert!(err.contains("up_pedal_pct"), "{err}");
+        assert!(build(&data).contains("up_pedal_pct"));
         // Up curve of 1st below the down curve of 2nd: would hunt.
-        let mut data = reference_schedule_data();
+        let mut data = car.shift_schedule.clone();
         data.down_mph[0] = vec![12.0; 6];
-        let err = ShiftSchedule::from_data(&data, 4).unwrap_err();
+        let err = build(&data);
         assert!(err.contains("gear 1") && err.contains("gear 2"), "{err}");
-        let mut data = reference_schedule_data();
+        let mut data = car.shift_schedule.clone();
         data.up_mph[0][0] = f64::NAN;
-        assert!(
-            ShiftSchedule::from_data(&data, 4)
-                .unwrap_err()
-                .contains("up_mph[0]")
-        );
+        assert!(build(&data).contains("up_mph[0]"));
+        let err = ShiftSchedule::from_data(&car.shift_schedule, &[3.0, 0.0, 1.0, 0.7], engine)
+            .unwrap_err();
+        assert!(err.contains("gear_ratios[1]"), "{err}");
     }
 
     #[test]

@@ -1,0 +1,509 @@
+//! The driver FMU's model: the four controllers behind the FMI variable table.
+//!
+//! Timing. `do_step(t, h)` samples the inputs at `t` (trace, vehicle and engine speed), holds
+//! them over the step, advances every controller state (the PI integral, the governor
+//! integral, the TCU's timers) to `t + h`, and writes the commands computed from the inputs at
+//! `t` and the states at `t + h`. In the Gauss-Seidel scheme of the default system (cycle →
+//! driver → powertrain in each step) the powertrain then applies exactly these commands over
+//! `t → t + h`, so the commands act without a step's delay. The outputs written at
+//! initialization are those for the inputs at the start time.
+
+use std::path::Path;
+
+use fmi2::{Failure, Log, LogLevel, ModelInfo, Store};
+use serde::{Deserialize, Serialize};
+use vehicle::data::VehicleData;
+use vehicle::engine::Engine;
+use vehicle::units::{RAD_PER_S_PER_RPM, rpm_to_rad_per_s};
+
+use crate::brake::BrakeController;
+use crate::driver::{DriverInputs, DriverParameters, Pedals, SpeedController};
+use crate::ecu::{Ecu, EcuParameters};
+use crate::tcu::{ShiftSchedule, Tcu, TcuInputs, TcuParameters};
+use crate::variables::{MODEL_INFO, vr};
+
+/// Above `driver.kp × step` = this (s²/m), the speed loop of a PI driver sampled at the
+/// communication step starts to ring with the reference car: with kp = 10 that is a step of
+/// 0.025 s. The model warns once.
+const LARGE_STEP_KP_TIMES_STEP: f64 = 0.25;
+
+/// The controllers, built at initialization.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Controllers {
+    pub speed: SpeedController,
+    pub ecu: Ecu,
+    pub tcu: Tcu,
+    pub brake: BrakeController,
+}
+
+/// The driver/controller FMU model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Driver {
+    controllers: Option<Controllers>,
+    large_step_warned: bool,
+}
+
+/// The inputs at one communication point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Inputs {
+    driver: DriverInputs,
+    engine_speed: f64,
+}
+
+fn read_inputs(store: &Store) -> Inputs {
+    let target_speed = store.real[vr::CYCLE_SPEED as usize];
+    // Never set by the importer: no look-ahead, so no feed-forward.
+    let target_speed_ahead = if store.assigned[vr::CYCLE_SPEED_AHEAD as usize] {
+        store.real[vr::CYCLE_SPEED_AHEAD as usize]
+    } else {
+        target_speed
+    };
+    Inputs {
+        driver: DriverInputs {
+            target_speed,
+            target_speed_ahead,
+            vehicle_speed: store.real[vr::VEHICLE_SPEED as usize],
+        },
+        engine_speed: store.real[vr::ENGINE_SPEED as usize],
+    }
+}
+
+fn write_outputs(store: &mut Store, pedals: &Pedals, torque: f64, gear: i32, brake: f64) {
+    store.real[vr::ACCELERATOR_PEDAL as usize] = pedals.accelerator;
+    store.real[vr::BRAKE_PEDAL as usize] = pedals.brake;
+    store.real[vr::ENGINE_TORQUE_COMMAND as usize] = torque;
+    store.integer[vr::GEAR_COMMAND as usize] = gear;
+    store.real[vr::BRAKE_TORQUE_COMMAND as usize] = brake;
+}
+
+/// The parameter's value: the importer's if it set it, otherwise the vehicle data's, which is
+/// written back so that reading the parameter shows the value in use.
+fn vehicle_parameter(store: &mut Store, value_reference: u32, from_vehicle: f64) -> f64 {
+    let slot = value_reference as usize;
+    if !store.assigned[slot] {
+        store.real[slot] = from_vehicle;
+    }
+    store.real[slot]
+}
+
+impl Controllers {
+    /// Builds the controllers from the parameters in `store` and the vehicle data; an `Err`
+    /// names the parameter, or the vehicle file and its field.
+    pub fn from_store(store: &mut Store) -> Result<(Controllers, String), String> {
+        let file = store.string[vr::VEHICLE_FILE as usize].trim().to_owned();
+        let (car, source) = if file.is_empty() {
+            (
+                VehicleData::reference(),
+                "the built-in reference vehicle".to_owned(),
+            )
+        } else {
+            let car = VehicleData::from_path(Path::new(&file))
+                .map_err(|e| format!("vehicle.file: {e}"))?;
+            (car, format!("vehicle file {file}"))
+        };
+        let engine = Engine::new(&car.engine).map_err(|e| format!("{source}: {e}"))?;
+        let schedule = ShiftSchedule::from_data(
+            &car.shift_schedule,
+            &car.transmission.gear_ratios,
+            engine.clone(),
+        )
+        .map_err(|e| format!("{source}: {e}"))?;
+
+        let real = |store: &Store, value_reference: u32| store.real[value_reference as usize];
+        let driver = DriverParameters {
+            kp: real(store, vr::KP),
+            ki: real(store, vr::KI),
+            feed_forward_gain: real(store, vr::FEED_FORWARD_GAIN),
+            look_ahead_time: real(store, vr::LOOK_AHEAD_TIME),
+            stop_speed: real(store, vr::STOP_SPEED),
+            hold_brake_pedal: real(store, vr::HOLD_BRAKE_PEDAL),
+            coast_band: real(store, vr::COAST_BAND),
+        };
+        driver.check()?;
+        let tcu = TcuParameters {
+            dwell_time: real(store, vr::DWELL_TIME),
+            shift_delay: real(store, vr::SHIFT_DELAY),
+            neutral_at_standstill: store.boolean[vr::NEUTRAL_AT_STANDSTILL as usize],
+        };
+        tcu.check()?;
+        let idle_speed = vehicle_parameter(
+            store,
+            vr::IDLE_SPEED,
+            rpm_to_rad_per_s(car.engine.idle_speed_rpm),
+        );
+        let ecu = EcuParameters {
+            idle_speed,
+            governor_kp: real(store, vr::GOVERNOR_KP),
+            governor_ki: real(store, vr::GOVERNOR_KI),
+        };
+        ecu.check(engine.max_speed_rad_s())?;
+        let brake_max_torque =
+            vehicle_parameter(store, vr::BRAKE_MAX_TORQUE, car.wheel.max_brake_torque_nm);
+        let brake = BrakeController::new(brake_max_torque)?;
+
+        let inputs = read_inputs(store);
+        let speed = SpeedController::new(driver);
+        let held = speed.holds(&inputs.driver);
+        let summary = format!(
+            "driver: {source} ({}); idle {:.0} rpm, {} gears, brakes {:.0} N.m",
+            car.name,
+            idle_speed / RAD_PER_S_PER_RPM,
+            schedule.gear_count(),
+            brake_max_torque
+        );
+        let controllers = Controllers {
+            speed,
+            ecu: Ecu::new(ecu, engine),
+            tcu: Tcu::new(tcu, schedule, held),
+            brake,
+        };
+        Ok((controllers, summary))
+    }
+
+    /// The commands for the inputs in `store` with the current states, written to `store`.
+    fn write_current(&self, store: &mut Store) {
+        let inputs = read_inputs(store);
+        let pedals = self.speed.pedals(&inputs.driver);
+        let torque = self
+            .ecu
+            .torque_command(pedals.accelerator, inputs.engine_speed);
+        let brake = self.brake.torque(pedals.brake);
+        write_outputs(store, &pedals, torque, self.tcu.gear(), brake);
+    }
+
+    /// One communication step: states to `t + h` with the inputs in `store` held, commands
+    /// written to `store`.
+    pub fn step(&mut self, store: &mut Store, step: f64) {
+        let inputs = read_inputs(store);
+        let pedals = self.speed.advance(&inputs.driver, step);
+        let gear = self.tcu.advance(
+            &TcuInputs {
+                vehicle_speed: inputs.driver.vehicle_speed,
+                accelerator_pedal: pedals.accelerator,
+                braking: pedals.brake > 0.0,
+                standstill_hold: pedals.standstill_hold,
+                engine_speed: inputs.engine_speed,
+            },
+            step,
+        );
+        let torque = self
+            .ecu
+            .advance(pedals.accelerator, inputs.engine_speed, step);
+        let brake = self.brake.torque(pedals.brake);
+        write_outputs(store, &pedals, torque, gear, brake);
+    }
+}
+
+impl Driver {
+    pub fn new() -> Driver {
+        Driver {
+            controllers: None,
+            large_step_warned: false,
+        }
+    }
+
+    /// The controllers, once initialized.
+    pub fn controllers(&self) -> Option<&Controllers> {
+        self.controllers.as_ref()
+    }
+}
+
+impl Default for Driver {
+    fn default() -> Self {
+        Driver::new()
+    }
+}
+
+impl fmi2::Model for Driver {
+    fn info() -> &'static ModelInfo {
+        &MODEL_INFO
+    }
+
+    fn instantiate(_resource_dir: Option<&Path>) -> Result<Self, String> {
+        Ok(Driver::new())
+    }
+
+    fn initialize(
+        &mut self,
+        store: &mut Store,
+        _start_time: f64,
+        log: &dyn Log,
+    ) -> Result<(), String> {
+        let (controllers, summary) = Controllers::from_store(store)?;
+        controllers.write_current(store);
+        log.log(LogLevel::Info, &summary);
+        self.controllers = Some(controllers);
+        self.large_step_warned = false;
+        Ok(())
+    }
+
+    fn do_step(
+        &mut self,
+        store: &mut Store,
+        time: f64,
+        step: f64,
+        log: &dyn Log,
+    ) -> Result<(), Failure> {
+        let Some(controllers) = self.controllers.as_mut() else {
+            return Err(Failure::Error(
+                "driver: doStep before initialization".to_owned(),
+            ));
+        };
+        let kp = controllers.speed.parameters().kp;
+        if !self.large_step_warned && kp * step > LARGE_STEP_KP_TIMES_STEP {
+            self.large_step_warned = true;
+            log.log(
+                LogLevel::Warning,
+                &format!(
+                    "driver: communication step {step} s at t = {time} s is large for driver.kp = {kp} s/m: \
+                     the speed loop may oscillate; use a step of at most {:.3} s or a smaller driver.kp",
+                    LARGE_STEP_KP_TIMES_STEP / kp
+                ),
+            );
+        }
+        controllers.step(store, step);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use fmi2::Model;
+    use std::cell::RefCell;
+
+    /// Collects what the model logs.
+    #[derive(Default)]
+    struct Messages(RefCell<Vec<(LogLevel, String)>>);
+
+    impl Log for Messages {
+        fn log(&self, level: LogLevel, message: &str) {
+            self.0.borrow_mut().push((level, message.to_owned()));
+        }
+    }
+
+    fn store() -> Store {
+        Store::from_start_values(&MODEL_INFO)
+    }
+
+    fn set_real(store: &mut Store, value_reference: u32, value: f64) {
+        store.real[value_reference as usize] = value;
+        store.assigned[value_reference as usize] = true;
+    }
+
+    fn real(store: &Store, value_reference: u32) -> f64 {
+        store.real[value_reference as usize]
+    }
+
+    fn initialized(store: &mut Store) -> Driver {
+        let mut driver = Driver::instantiate(None).unwrap();
+        driver.initialize(store, 0.0, &Messages::default()).unwrap();
+        driver
+    }
+
+    /// The reference vehicle with changes, written as a JSON vehicle file.
+    fn vehicle_file(change: impl FnOnce(&mut VehicleData)) -> tempfile::NamedTempFile {
+        let mut car = VehicleData::reference();
+        change(&mut car);
+        let file = tempfile::Builder::new().suffix(".json").tempfile().unwrap();
+        std::fs::write(file.path(), serde_json::to_string(&car).unwrap()).unwrap();
+        file
+    }
+
+    #[test]
+    fn outputs_at_the_start_hold_the_car_in_first() {
+        let mut s = store();
+        let messages = Messages::default();
+        let mut driver = Driver::instantiate(None).unwrap();
+        driver.initialize(&mut s, 0.0, &messages).unwrap();
+        // Trace and car at rest: brake held at 0.5 × 5150 N.m, no accelerator, 1st gear, and
+        // the engine at idle with nothing for the governor to add.
+        assert_eq!(real(&s, vr::ACCELERATOR_PEDAL), 0.0);
+        assert_eq!(real(&s, vr::BRAKE_PEDAL), 0.5);
+        assert_eq!(real(&s, vr::BRAKE_TORQUE_COMMAND), 2575.0);
+        assert_eq!(s.integer[vr::GEAR_COMMAND as usize], 1);
+        assert_eq!(real(&s, vr::ENGINE_TORQUE_COMMAND), 0.0);
+        // The vehicle-derived parameters read back as the values in use.
+        assert_relative_eq!(real(&s, vr::IDLE_SPEED), 800.0 * RAD_PER_S_PER_RPM);
+        assert_eq!(real(&s, vr::BRAKE_MAX_TORQUE), 5150.0);
+        let log = messages.0.borrow();
+        assert!(log[0].1.contains("built-in reference vehicle"), "{log:?}");
+    }
+
+    #[test]
+    fn initialization_outputs_follow_the_inputs_and_are_idempotent() {
+        let mut s = store();
+        set_real(&mut s, vr::CYCLE_SPEED, 10.0);
+        set_real(&mut s, vr::VEHICLE_SPEED, 9.97);
+        set_real(&mut s, vr::ENGINE_SPEED, 3000.0 * RAD_PER_S_PER_RPM);
+        let mut driver = initialized(&mut s);
+        // 0.03 m/s slow: 0.3 pedal, 0.3 × 162.24 N.m at 3000 rpm.
+        assert_relative_eq!(real(&s, vr::ACCELERATOR_PEDAL), 0.3, epsilon = 1e-9);
+        assert_relative_eq!(real(&s, vr::ENGINE_TORQUE_COMMAND), 48.672, epsilon = 1e-6);
+        let first = s.clone();
+        driver
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap();
+        assert_eq!(s, first);
+    }
+
+    #[test]
+    fn do_step_writes_commands_from_the_inputs_at_the_start_of_the_step() {
+        let mut s = store();
+        let mut driver = initialized(&mut s);
+        set_real(&mut s, vr::CYCLE_SPEED, 10.0);
+        set_real(&mut s, vr::VEHICLE_SPEED, 9.98);
+        set_real(&mut s, vr::ENGINE_SPEED, 2000.0 * RAD_PER_S_PER_RPM);
+        driver
+            .do_step(&mut s, 0.0, 0.01, &Messages::default())
+            .unwrap();
+        // kp e + I(t + h) = 10 · 0.02 + 1 · 0.02 · 0.01; no feed-forward (speedAhead unset).
+        let pedal = 0.2 + 0.0002;
+        assert_relative_eq!(real(&s, vr::ACCELERATOR_PEDAL), pedal, epsilon = 1e-12);
+        assert_relative_eq!(
+            real(&s, vr::ENGINE_TORQUE_COMMAND),
+            pedal * 158.34,
+            epsilon = 1e-9
+        );
+        assert_eq!(real(&s, vr::BRAKE_TORQUE_COMMAND), 0.0);
+        // The trace 1 s ahead is 1.5 m/s faster: feed-forward 0.2 · 1.5 on top.
+        set_real(&mut s, vr::CYCLE_SPEED_AHEAD, 11.5);
+        driver
+            .do_step(&mut s, 0.01, 0.01, &Messages::default())
+            .unwrap();
+        let pedal = 0.2 + 0.0004 + 0.3;
+        assert_relative_eq!(real(&s, vr::ACCELERATOR_PEDAL), pedal, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn assigned_parameters_override_the_vehicle_file() {
+        let file = vehicle_file(|car| {
+            car.engine.idle_speed_rpm = 900.0;
+            car.wheel.max_brake_torque_nm = 4000.0;
+        });
+        let mut s = store();
+        s.string[vr::VEHICLE_FILE as usize] = file.path().display().to_string();
+        let messages = Messages::default();
+        let mut driver = Driver::instantiate(None).unwrap();
+        driver.initialize(&mut s, 0.0, &messages).unwrap();
+        assert_relative_eq!(real(&s, vr::IDLE_SPEED), 900.0 * RAD_PER_S_PER_RPM);
+        assert_eq!(real(&s, vr::BRAKE_TORQUE_COMMAND), 0.5 * 4000.0);
+        assert!(messages.0.borrow()[0].1.contains("idle 900 rpm"));
+        // Set explicitly: the parameter wins over the file.
+        set_real(&mut s, vr::BRAKE_MAX_TORQUE, 3000.0);
+        set_real(&mut s, vr::IDLE_SPEED, 750.0 * RAD_PER_S_PER_RPM);
+        driver
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap();
+        assert_eq!(real(&s, vr::BRAKE_TORQUE_COMMAND), 1500.0);
+        let ecu = driver.controllers().unwrap().ecu.parameters();
+        assert_relative_eq!(ecu.idle_speed, 750.0 * RAD_PER_S_PER_RPM);
+    }
+
+    #[test]
+    fn bad_vehicle_files_are_refused_naming_file_and_field() {
+        let mut s = store();
+        s.string[vr::VEHICLE_FILE as usize] = "no/such/car.toml".to_owned();
+        let err = Driver::instantiate(None)
+            .unwrap()
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap_err();
+        assert!(
+            err.contains("vehicle.file") && err.contains("no/such/car.toml"),
+            "{err}"
+        );
+
+        let file = vehicle_file(|car| car.engine.idle_speed_rpm = -5.0);
+        s.string[vr::VEHICLE_FILE as usize] = file.path().display().to_string();
+        let err = Driver::instantiate(None)
+            .unwrap()
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap_err();
+        assert!(err.contains(&file.path().display().to_string()), "{err}");
+        assert!(err.contains("engine.idle_speed_rpm"), "{err}");
+
+        // Valid for the plant but not for the TCU: up curve of 1st below the down curve of 2nd.
+        let file = vehicle_file(|car| car.shift_schedule.down_mph[0] = vec![12.0; 6]);
+        s.string[vr::VEHICLE_FILE as usize] = file.path().display().to_string();
+        let err = Driver::instantiate(None)
+            .unwrap()
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap_err();
+        assert!(err.contains(&file.path().display().to_string()), "{err}");
+        assert!(err.contains("shift_schedule"), "{err}");
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_by_name() {
+        for (value_reference, value, name) in [
+            (vr::LOOK_AHEAD_TIME, 0.0, "driver.lookAheadTime"),
+            (vr::KP, -1.0, "driver.kp"),
+            (vr::COAST_BAND, 0.5, "driver.coastBand"),
+            (vr::SHIFT_DELAY, -0.1, "tcu.shiftDelay"),
+            (vr::IDLE_SPEED, 7000.0 * RAD_PER_S_PER_RPM, "ecu.idleSpeed"),
+            (vr::BRAKE_MAX_TORQUE, -1.0, "brake.maxTorque"),
+        ] {
+            let mut s = store();
+            set_real(&mut s, value_reference, value);
+            let err = Driver::instantiate(None)
+                .unwrap()
+                .initialize(&mut s, 0.0, &Messages::default())
+                .unwrap_err();
+            assert!(err.contains(name), "{name}: {err}");
+        }
+    }
+
+    #[test]
+    fn do_step_before_initialization_is_an_error() {
+        let mut s = store();
+        let result = Driver::new().do_step(&mut s, 0.0, 0.01, &Messages::default());
+        assert!(matches!(result, Err(Failure::Error(m)) if m.contains("before initialization")));
+    }
+
+    #[test]
+    fn a_large_step_is_warned_about_once() {
+        let mut s = store();
+        let mut driver = initialized(&mut s);
+        let messages = Messages::default();
+        for n in 0..3 {
+            driver
+                .do_step(&mut s, f64::from(n) * 0.01, 0.01, &messages)
+                .unwrap();
+        }
+        assert!(messages.0.borrow().is_empty());
+        for n in 0..3 {
+            driver
+                .do_step(&mut s, 0.03 + f64::from(n) * 0.05, 0.05, &messages)
+                .unwrap();
+        }
+        let log = messages.0.borrow();
+        assert_eq!(log.len(), 1);
+        assert_eq!(log[0].0, LogLevel::Warning);
+        assert!(log[0].1.contains("0.025 s"), "{}", log[0].1);
+    }
+
+    #[test]
+    fn a_snapshot_restores_the_controller_states() {
+        let mut s = store();
+        let mut driver = initialized(&mut s);
+        set_real(&mut s, vr::CYCLE_SPEED, 5.0);
+        set_real(&mut s, vr::VEHICLE_SPEED, 4.99);
+        for n in 0..100 {
+            driver
+                .do_step(&mut s, f64::from(n) * 0.01, 0.01, &Messages::default())
+                .unwrap();
+        }
+        let snapshot = serde_json::to_string(&driver).unwrap();
+        let (mut a, mut b) = (s.clone(), s.clone());
+        driver
+            .do_step(&mut a, 1.0, 0.01, &Messages::default())
+            .unwrap();
+        let mut restored: Driver = serde_json::from_str(&snapshot).unwrap();
+        restored
+            .do_step(&mut b, 1.0, 0.01, &Messages::default())
+            .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(restored, driver);
+    }
+}
