@@ -318,10 +318,7 @@ fn the_illegal_call_message_names_the_state_and_the_allowed_ones() {
 #[test]
 fn a_null_instance_is_refused_by_every_function() {
     let saved = saved();
-    let null = Fmu {
-        c: ptr::null_mut(),
-        log: Box::default(),
-    };
+    let null = Fmu::null();
     for function in checked_functions() {
         assert_eq!(
             call(&null, function, &saved),

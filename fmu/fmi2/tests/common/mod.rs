@@ -3,6 +3,7 @@
 #![allow(dead_code)] // Each test binary uses a part of the harness.
 
 use std::ffi::{CStr, CString, c_char, c_void};
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 use std::ptr;
 use std::sync::Mutex;
@@ -384,10 +385,12 @@ pub fn recording_logger() -> fmi2CallbackLogger {
 
 // --- the harness -------------------------------------------------------------------------------
 
-/// One instance of `TestModel` with its own recorded log. Drop frees it.
-pub struct Fmu {
+/// One instance of a model (`TestModel` unless said otherwise) with its own recorded log.
+/// Drop frees it.
+pub struct Fmu<M: Model = TestModel> {
     pub c: fmi2Component,
     pub log: Box<Mutex<Vec<Entry>>>,
+    model: PhantomData<M>,
 }
 
 pub fn guid() -> CString {
@@ -421,8 +424,13 @@ fn c_ptr(text: &Option<CString>) -> *const c_char {
     text.as_ref().map_or(ptr::null(), |t| t.as_ptr())
 }
 
-/// Instantiates with `args`; the log is returned even when instantiation fails (c = NULL).
+/// Instantiates `TestModel` with `args`; the log is kept even when instantiation fails
+/// (c = NULL).
 pub fn try_instantiate(args: Args) -> Fmu {
+    try_instantiate_model::<TestModel>(args)
+}
+
+pub fn try_instantiate_model<M: Model>(args: Args) -> Fmu<M> {
     let log: Box<Mutex<Vec<Entry>>> = Box::default();
     let functions = fmi2CallbackFunctions {
         logger: args.logger,
@@ -432,7 +440,7 @@ pub fn try_instantiate(args: Args) -> Fmu {
         componentEnvironment: ptr::from_ref(&*log).cast_mut().cast::<c_void>(),
     };
     let c = unsafe {
-        export::instantiate::<TestModel>(
+        export::instantiate::<M>(
             c_ptr(&args.name),
             args.fmu_type,
             c_ptr(&args.guid),
@@ -443,7 +451,11 @@ pub fn try_instantiate(args: Args) -> Fmu {
         )
     };
     // `functions` goes out of scope here: the layer must have copied what it needs.
-    Fmu { c, log }
+    Fmu {
+        c,
+        log,
+        model: PhantomData,
+    }
 }
 
 pub fn instantiate() -> Fmu {
@@ -471,6 +483,17 @@ pub fn initialized(reals: &[(u32, f64)]) -> Fmu {
 }
 
 impl Fmu {
+    /// A NULL instance, for testing that every function refuses it.
+    pub fn null() -> Fmu {
+        Fmu {
+            c: ptr::null_mut(),
+            log: Box::default(),
+            model: PhantomData,
+        }
+    }
+}
+
+impl<M: Model> Fmu<M> {
     pub fn entries(&self) -> Vec<Entry> {
         self.log.lock().unwrap().clone()
     }
@@ -494,12 +517,12 @@ impl Fmu {
     }
 
     pub fn state(&self) -> Option<State> {
-        unsafe { export::current_state::<TestModel>(self.c) }
+        unsafe { export::current_state::<M>(self.c) }
     }
 
     pub fn setup(&self, start: f64, stop: Option<f64>) -> fmi2Status {
         unsafe {
-            export::setup_experiment::<TestModel>(
+            export::setup_experiment::<M>(
                 self.c,
                 fmi2False,
                 0.0,
@@ -511,57 +534,50 @@ impl Fmu {
     }
 
     pub fn enter_init(&self) -> fmi2Status {
-        unsafe { export::enter_initialization_mode::<TestModel>(self.c) }
+        unsafe { export::enter_initialization_mode::<M>(self.c) }
     }
 
     pub fn exit_init(&self) -> fmi2Status {
-        unsafe { export::exit_initialization_mode::<TestModel>(self.c) }
+        unsafe { export::exit_initialization_mode::<M>(self.c) }
     }
 
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
-        unsafe { export::do_step::<TestModel>(self.c, t, h, fmi2True) }
+        unsafe { export::do_step::<M>(self.c, t, h, fmi2True) }
     }
 
     pub fn terminate(&self) -> fmi2Status {
-        unsafe { export::terminate::<TestModel>(self.c) }
+        unsafe { export::terminate::<M>(self.c) }
     }
 
     pub fn reset(&self) -> fmi2Status {
-        unsafe { export::reset::<TestModel>(self.c) }
+        unsafe { export::reset::<M>(self.c) }
     }
 
     pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
         assert_eq!(vrs.len(), values.len());
-        unsafe { export::set_real::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+        unsafe { export::set_real::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
 
     pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> fmi2Status {
         assert_eq!(vrs.len(), values.len());
-        unsafe {
-            export::set_integer::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        }
+        unsafe { export::set_integer::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
 
     pub fn set_boolean(&self, vrs: &[u32], values: &[fmi2Boolean]) -> fmi2Status {
         assert_eq!(vrs.len(), values.len());
-        unsafe {
-            export::set_boolean::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        }
+        unsafe { export::set_boolean::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
 
     pub fn set_string(&self, vrs: &[u32], values: &[&CStr]) -> fmi2Status {
         assert_eq!(vrs.len(), values.len());
         let pointers: Vec<fmi2String> = values.iter().map(|v| v.as_ptr()).collect();
-        unsafe {
-            export::set_string::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), pointers.as_ptr())
-        }
+        unsafe { export::set_string::<M>(self.c, vrs.as_ptr(), vrs.len(), pointers.as_ptr()) }
     }
 
     pub fn get_real(&self, vrs: &[u32]) -> Result<Vec<f64>, fmi2Status> {
         let mut values = vec![f64::NAN; vrs.len()];
-        let status = unsafe {
-            export::get_real::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
-        };
+        let status =
+            unsafe { export::get_real::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
         if status == fmi2OK {
             Ok(values)
         } else {
@@ -577,7 +593,7 @@ impl Fmu {
     pub fn get_integer(&self, vrs: &[u32]) -> Result<Vec<i32>, fmi2Status> {
         let mut values = vec![i32::MIN; vrs.len()];
         let status = unsafe {
-            export::get_integer::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            export::get_integer::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
         if status == fmi2OK {
             Ok(values)
@@ -589,7 +605,7 @@ impl Fmu {
     pub fn get_boolean(&self, vrs: &[u32]) -> Result<Vec<fmi2Boolean>, fmi2Status> {
         let mut values = vec![-1; vrs.len()];
         let status = unsafe {
-            export::get_boolean::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            export::get_boolean::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
         if status == fmi2OK {
             Ok(values)
@@ -601,7 +617,7 @@ impl Fmu {
     pub fn get_string(&self, vrs: &[u32]) -> Result<Vec<String>, fmi2Status> {
         let mut values = vec![ptr::null(); vrs.len()];
         let status = unsafe {
-            export::get_string::<TestModel>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+            export::get_string::<M>(self.c, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
         if status != fmi2OK {
             return Err(status);
@@ -614,45 +630,44 @@ impl Fmu {
 
     pub fn boolean_status(&self, kind: fmi2StatusKind) -> (fmi2Status, fmi2Boolean) {
         let mut value = -1;
-        let status = unsafe { export::get_boolean_status::<TestModel>(self.c, kind, &mut value) };
+        let status = unsafe { export::get_boolean_status::<M>(self.c, kind, &mut value) };
         (status, value)
     }
 
     pub fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
         let mut value = f64::NAN;
-        let status = unsafe { export::get_real_status::<TestModel>(self.c, kind, &mut value) };
+        let status = unsafe { export::get_real_status::<M>(self.c, kind, &mut value) };
         (status, value)
     }
 
     pub fn status(&self, kind: fmi2StatusKind) -> (fmi2Status, fmi2Status) {
         let mut value = 99;
-        let status = unsafe { export::get_status::<TestModel>(self.c, kind, &mut value) };
+        let status = unsafe { export::get_status::<M>(self.c, kind, &mut value) };
         (status, value)
     }
 
     pub fn get_state(&self) -> fmi2FMUstate {
         let mut state: fmi2FMUstate = ptr::null_mut();
-        let status = unsafe { export::get_fmu_state::<TestModel>(self.c, &mut state) };
+        let status = unsafe { export::get_fmu_state::<M>(self.c, &mut state) };
         assert_eq!(status, fmi2OK, "{:?}", self.entries());
         state
     }
 
     pub fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        unsafe { export::set_fmu_state::<TestModel>(self.c, state) }
+        unsafe { export::set_fmu_state::<M>(self.c, state) }
     }
 
     pub fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { export::free_fmu_state::<TestModel>(self.c, state) }
+        unsafe { export::free_fmu_state::<M>(self.c, state) }
     }
 
     pub fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
         let mut size = 0;
-        let status =
-            unsafe { export::serialized_fmu_state_size::<TestModel>(self.c, state, &mut size) };
+        let status = unsafe { export::serialized_fmu_state_size::<M>(self.c, state, &mut size) };
         assert_eq!(status, fmi2OK, "{:?}", self.entries());
         let mut bytes = vec![0u8; size];
         let status = unsafe {
-            export::serialize_fmu_state::<TestModel>(self.c, state, bytes.as_mut_ptr().cast(), size)
+            export::serialize_fmu_state::<M>(self.c, state, bytes.as_mut_ptr().cast(), size)
         };
         assert_eq!(status, fmi2OK, "{:?}", self.entries());
         bytes
@@ -661,7 +676,7 @@ impl Fmu {
     pub fn deserialize(&self, bytes: &[u8]) -> Result<fmi2FMUstate, fmi2Status> {
         let mut state: fmi2FMUstate = ptr::null_mut();
         let status = unsafe {
-            export::de_serialize_fmu_state::<TestModel>(
+            export::de_serialize_fmu_state::<M>(
                 self.c,
                 bytes.as_ptr().cast(),
                 bytes.len(),
@@ -676,8 +691,8 @@ impl Fmu {
     }
 }
 
-impl Drop for Fmu {
+impl<M: Model> Drop for Fmu<M> {
     fn drop(&mut self) {
-        unsafe { export::free_instance::<TestModel>(self.c) };
+        unsafe { export::free_instance::<M>(self.c) };
     }
 }
