@@ -6,7 +6,6 @@
 //! instance's [`LogState`], boxed so its address is stable for the instance's life.
 
 use std::ffi::{CStr, c_char, c_int, c_void};
-use std::io::Write;
 use std::sync::Mutex;
 
 use crate::fmi::Status;
@@ -97,11 +96,11 @@ impl LogState {
     }
 }
 
-/// `[<status>] <instance>: <message>` on stderr. Never panics (eprintln! would, if stderr is
-/// closed, and a panic here aborts the process through the FMU's stack).
+/// `[<status>] <instance>: <message>` on stderr. This runs inside a C callback, where a panic
+/// would abort the process, so the (unlikely) panic of a failing stderr is caught.
 pub(crate) fn print_message(status: Option<Status>, instance_name: &str, text: &str) {
     let label = status.map_or_else(|| "unknown status".to_owned(), |s| s.to_string());
-    let _ = writeln!(std::io::stderr(), "[{label}] {instance_name}: {text}");
+    let _ = std::panic::catch_unwind(|| eprintln!("[{label}] {instance_name}: {text}"));
 }
 
 /// Called by the C shim with the formatted message.
