@@ -28,7 +28,7 @@
 //! controller that holds idle it never acts.
 
 use crate::data::{DataError, EngineData};
-use crate::table::{Table1, Table2};
+use crate::table::{Segment, Table1, Table2};
 use crate::units::{rad_per_s_to_rpm, rpm_to_rad_per_s};
 
 /// Width of the rev limiter's torque ramp above the maximum speed.
@@ -39,6 +39,12 @@ pub const REV_LIMITER_BAND_RPM: f64 = 100.0;
 /// the engine-speed loop well inside the stability limit of the explicit solver at 0.01 s
 /// (time constant inertia / gain = 10 ms with the reference inertia).
 pub const STALL_GUARD_GAIN_NM_PER_RAD_S: f64 = 10.0;
+
+/// A speed in rpm and where it lies on the map's speed axis.
+struct SpeedPoint {
+    rpm: f64,
+    segment: Segment,
+}
 
 /// What the engine does at one speed and torque command.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,30 +157,48 @@ impl Engine {
         self.fuel_lhv_j_per_g
     }
 
+    /// The speed located once on the map's speed axis, shared by every curve and the map.
+    #[inline]
+    fn at_speed(&self, speed_rad_s: f64) -> SpeedPoint {
+        let rpm = rad_per_s_to_rpm(speed_rad_s).max(0.0);
+        SpeedPoint {
+            rpm,
+            segment: self.full_load.segment(rpm),
+        }
+    }
+
     /// Full-load (wide-open throttle) torque at a speed, from the curve alone (end values held
     /// outside the map's speeds; no rev limiter).
     #[inline]
     pub fn full_load_torque_nm(&self, speed_rad_s: f64) -> f64 {
-        self.full_load.eval(rad_per_s_to_rpm(speed_rad_s))
+        self.full_load
+            .eval_segment(self.at_speed(speed_rad_s).segment)
     }
 
     /// Closed-throttle (motoring) torque at a speed; negative.
     #[inline]
     pub fn closed_throttle_torque_nm(&self, speed_rad_s: f64) -> f64 {
-        self.closed_throttle.eval(rad_per_s_to_rpm(speed_rad_s))
+        self.closed_throttle
+            .eval_segment(self.at_speed(speed_rad_s).segment)
     }
 
     /// Largest torque the engine delivers at a speed: the full-load curve, ramped down to the
     /// closed-throttle curve by the rev limiter above the maximum speed.
     #[inline]
     pub fn max_torque_nm(&self, speed_rad_s: f64) -> f64 {
-        let full = self.full_load_torque_nm(speed_rad_s);
-        let over_rpm = rad_per_s_to_rpm(speed_rad_s) - self.max_speed_rpm;
+        let p = self.at_speed(speed_rad_s);
+        self.max_torque_at(&p, self.closed_throttle.eval_segment(p.segment))
+    }
+
+    #[inline]
+    fn max_torque_at(&self, p: &SpeedPoint, closed: f64) -> f64 {
+        let full = self.full_load.eval_segment(p.segment);
+        let over_rpm = p.rpm - self.max_speed_rpm;
         if over_rpm <= 0.0 {
             return full;
         }
         let cut = (over_rpm / REV_LIMITER_BAND_RPM).min(1.0);
-        full + cut * (self.closed_throttle_torque_nm(speed_rad_s) - full)
+        full + cut * (closed - full)
     }
 
     /// The stall guard's minimum torque: zero at and above idle speed.
@@ -196,15 +220,33 @@ impl Engine {
     /// fuel cut the engine is motored.
     #[inline]
     pub fn operate(&self, speed_rad_s: f64, torque_command_nm: f64) -> EngineOutput {
-        let closed = self.closed_throttle_torque_nm(speed_rad_s);
-        if self.fuel_is_cut(speed_rad_s, torque_command_nm) {
-            return EngineOutput {
-                torque_nm: closed,
-                fuel_rate_g_per_s: 0.0,
-                fuel_cut: true,
-            };
+        let p = self.at_speed(speed_rad_s);
+        let (torque, fuel_cut) = self.torque_at(&p, speed_rad_s, torque_command_nm);
+        EngineOutput {
+            torque_nm: torque,
+            fuel_rate_g_per_s: if fuel_cut {
+                0.0
+            } else {
+                self.fuel_rate_at(&p, torque)
+            },
+            fuel_cut,
         }
-        let max = self.max_torque_nm(speed_rad_s);
+    }
+
+    /// The delivered torque alone (no fuel), as [`Engine::operate`] gives it.
+    #[inline]
+    pub fn delivered_torque_nm(&self, speed_rad_s: f64, torque_command_nm: f64) -> f64 {
+        let p = self.at_speed(speed_rad_s);
+        self.torque_at(&p, speed_rad_s, torque_command_nm).0
+    }
+
+    #[inline]
+    fn torque_at(&self, p: &SpeedPoint, speed_rad_s: f64, torque_command_nm: f64) -> (f64, bool) {
+        let closed = self.closed_throttle.eval_segment(p.segment);
+        if self.fuel_is_cut(speed_rad_s, torque_command_nm) {
+            return (closed, true);
+        }
+        let max = self.max_torque_at(p, closed);
         let limited = torque_command_nm.min(max).max(closed);
         let guard = self.stall_guard_torque_nm(speed_rad_s);
         let torque = if guard > 0.0 {
@@ -212,36 +254,37 @@ impl Engine {
         } else {
             limited
         };
-        EngineOutput {
-            torque_nm: torque,
-            fuel_rate_g_per_s: self.fuel_rate_g_per_s(speed_rad_s, torque),
-            fuel_cut: false,
-        }
+        (torque, false)
     }
 
     /// Fuel rate of the firing engine at a speed and brake torque (see the module docs for the
     /// extension of the map).
     #[inline]
     pub fn fuel_rate_g_per_s(&self, speed_rad_s: f64, torque_nm: f64) -> f64 {
-        let speed_rpm = rad_per_s_to_rpm(speed_rad_s).max(0.0);
-        if speed_rpm >= self.lowest_map_speed_rpm {
-            return self.fuel_rate_in_speed_range(speed_rpm, torque_nm);
-        }
-        let per_revolution_scale = speed_rpm / self.lowest_map_speed_rpm;
-        per_revolution_scale * self.fuel_rate_in_speed_range(self.lowest_map_speed_rpm, torque_nm)
+        self.fuel_rate_at(&self.at_speed(speed_rad_s), torque_nm)
     }
 
-    fn fuel_rate_in_speed_range(&self, speed_rpm: f64, torque_nm: f64) -> f64 {
-        let zero_torque_fuel = self.zero_torque_fuel_at_rpm(speed_rpm);
+    #[inline]
+    fn fuel_rate_at(&self, p: &SpeedPoint, torque_nm: f64) -> f64 {
+        // Below the lowest map speed the segment is clamped to that speed; the rate scales with
+        // speed from there (constant fuel per revolution).
+        let per_revolution_scale = (p.rpm / self.lowest_map_speed_rpm).min(1.0);
+        per_revolution_scale * self.fuel_rate_in_speed_range(p.segment, torque_nm)
+    }
+
+    fn fuel_rate_in_speed_range(&self, speed: Segment, torque_nm: f64) -> f64 {
         if torque_nm >= self.lowest_map_torque_nm {
-            return self.fuel_map.eval(speed_rpm, torque_nm);
+            return self.fuel_map.eval_segment_x(speed, torque_nm);
         }
+        let zero_torque_fuel = self.zero_torque_fuel_at(speed);
         if torque_nm >= 0.0 {
-            let map_edge = self.fuel_map.eval(speed_rpm, self.lowest_map_torque_nm);
+            let map_edge = self
+                .fuel_map
+                .eval_segment_x(speed, self.lowest_map_torque_nm);
             let fraction = torque_nm / self.lowest_map_torque_nm;
             return zero_torque_fuel + fraction * (map_edge - zero_torque_fuel);
         }
-        let closed = self.closed_throttle.eval(speed_rpm);
+        let closed = self.closed_throttle.eval_segment(speed);
         let closed_fuel = self.idle_fuel_rate_g_per_s.min(zero_torque_fuel);
         if torque_nm <= closed {
             return closed_fuel;
@@ -251,8 +294,9 @@ impl Engine {
     }
 
     /// Zero-torque fuel rate `f0` at a speed inside the map's range, shifted to the idle figure.
-    fn zero_torque_fuel_at_rpm(&self, speed_rpm: f64) -> f64 {
-        (self.zero_torque_fuel_map.eval(speed_rpm) + self.zero_torque_fuel_shift_g_per_s).max(0.0)
+    fn zero_torque_fuel_at(&self, speed: Segment) -> f64 {
+        (self.zero_torque_fuel_map.eval_segment(speed) + self.zero_torque_fuel_shift_g_per_s)
+            .max(0.0)
     }
 
     /// The shift of the Willans line that makes the zero-torque fuel at idle speed equal the idle

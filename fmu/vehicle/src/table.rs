@@ -59,6 +59,14 @@ fn check_values(x: &[f64], y: &[f64]) -> Result<(), TableError> {
     Ok(())
 }
 
+/// Where a value lies on a table's axis: the interval `x[index]..x[index+1]` and the fraction
+/// within it, clamped to the ends. Found once, it serves every table on the same axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    index: usize,
+    fraction: f64,
+}
+
 /// Index `i` of the interval `x[i]..x[i+1]` holding `v` and the fraction within it, clamped to
 /// the ends.
 #[inline]
@@ -91,8 +99,27 @@ impl Table1 {
 
     #[inline]
     pub fn eval(&self, v: f64) -> f64 {
-        let (i, f) = locate(&self.x, v);
+        self.eval_segment(self.segment(v))
+    }
+
+    /// Where `v` lies on this table's axis.
+    #[inline]
+    pub fn segment(&self, v: f64) -> Segment {
+        let (index, fraction) = locate(&self.x, v);
+        Segment { index, fraction }
+    }
+
+    /// The value at a segment found on this table's axis, or on another table's with the same
+    /// breakpoints (checked with [`Table1::same_axis`]).
+    #[inline]
+    pub fn eval_segment(&self, s: Segment) -> f64 {
+        let (i, f) = (s.index, s.fraction);
         self.y[i] + f * (self.y[i + 1] - self.y[i])
+    }
+
+    /// True when both tables have the same breakpoints, so a segment serves both.
+    pub fn same_axis(&self, other: &Table1) -> bool {
+        self.x == other.x
     }
 
     pub fn breakpoints(&self) -> &[f64] {
@@ -136,7 +163,15 @@ impl Table2 {
 
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> f64 {
-        let (i, fx) = locate(&self.x, u);
+        let (index, fraction) = locate(&self.x, u);
+        self.eval_segment_x(Segment { index, fraction }, v)
+    }
+
+    /// The value with `x` already located (a segment on a table with the same `x`
+    /// breakpoints, see [`Table2::x`]).
+    #[inline]
+    pub fn eval_segment_x(&self, sx: Segment, v: f64) -> f64 {
+        let (i, fx) = (sx.index, sx.fraction);
         let (j, fy) = locate(&self.y, v);
         let n = self.y.len();
         let z00 = self.z[i * n + j];
@@ -192,6 +227,19 @@ mod tests {
         assert_eq!(t.eval(2.0, 2.0), 22.0);
         assert_eq!(t.eval(5.0, -1.0), 2.0);
         assert_eq!(t.at(1, 1), 21.0);
+    }
+
+    #[test]
+    fn a_segment_serves_every_table_on_the_same_axis() {
+        let a = Table1::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 0.0]).unwrap();
+        let b = Table1::new(vec![0.0, 1.0, 3.0], vec![1.0, 2.0, 4.0]).unwrap();
+        assert!(a.same_axis(&b));
+        let s = a.segment(2.0);
+        assert_eq!(a.eval_segment(s), a.eval(2.0));
+        assert_eq!(b.eval_segment(s), 3.0);
+        let z = vec![vec![0.0, 1.0], vec![2.0, 3.0], vec![4.0, 5.0]];
+        let t = Table2::new(vec![0.0, 1.0, 3.0], vec![0.0, 1.0], &z).unwrap();
+        assert_eq!(t.eval_segment_x(s, 0.5), t.eval(2.0, 0.5));
     }
 
     #[test]

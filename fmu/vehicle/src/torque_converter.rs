@@ -93,12 +93,14 @@ impl TorqueConverter {
                 turbine_torque_nm: 0.0,
             };
         }
-        let speed_ratio = turbine_rad_s / pump_rad_s;
+        // Both tables share the speed-ratio axis: locate once.
+        let at_ratio = self.torque_ratio.segment(turbine_rad_s / pump_rad_s);
         let pump_rpm = rad_per_s_to_rpm(pump_rad_s);
-        let pump_torque = self.capacity_factor_nm_per_rpm2(speed_ratio) * pump_rpm * pump_rpm;
+        let capacity = self.capacity_factor_nm_per_rpm2.eval_segment(at_ratio);
+        let pump_torque = capacity * pump_rpm * pump_rpm;
         ConverterTorques {
             pump_torque_nm: pump_torque,
-            turbine_torque_nm: self.torque_ratio(speed_ratio) * pump_torque,
+            turbine_torque_nm: self.torque_ratio.eval_segment(at_ratio) * pump_torque,
         }
     }
 
