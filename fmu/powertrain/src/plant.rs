@@ -251,9 +251,9 @@ impl Plant {
 
     /// `dw_e/dt` alone (engine torque against the converter pump), for the stiffness estimate.
     fn engine_speed_rate(&self, engine_speed: f64, vehicle_speed: f64, u: &Inputs) -> f64 {
-        let engine = self
+        let engine_torque = self
             .engine
-            .operate(engine_speed, u.engine_torque_command_nm);
+            .delivered_torque_nm(engine_speed, u.engine_torque_command_nm);
         let pump_torque = match self.transmission.gearing(u.gear) {
             None => 0.0,
             Some(gearing) => {
@@ -265,8 +265,7 @@ impl Plant {
                     .pump_torque_nm
             }
         };
-        self.engine
-            .acceleration_rad_s2(engine.torque_nm, pump_torque)
+        self.engine.acceleration_rad_s2(engine_torque, pump_torque)
     }
 
     /// How fast the engine-speed loop settles, `-d(dw_e/dt)/dw_e` in 1/s (zero if it does not
