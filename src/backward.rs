@@ -224,6 +224,37 @@ pub fn compute(cycle: &Cycle, body: &BodyData) -> Result<Backward> {
     Ok(Backward { result, steps })
 }
 
+/// The powertrain FMU's body parameters, as `--param powertrain.<name>=value` sets them.
+pub const BODY_PARAMETERS: [&str; 6] = [
+    "vehicle.mass",
+    "vehicle.dragCoefficient",
+    "vehicle.frontalArea",
+    "vehicle.rollingResistance",
+    "environment.airDensity",
+    "environment.gravity",
+];
+
+/// Applies a powertrain parameter assignment (`vehicle.mass`, ..., see [`BODY_PARAMETERS`];
+/// with or without the `powertrain.` prefix) to `body`, so that the backward model describes
+/// the car a run simulated. Returns whether `name` is a body parameter.
+pub fn apply_parameter(body: &mut BodyData, name: &str, value: &str) -> Result<bool> {
+    let name = name.strip_prefix("powertrain.").unwrap_or(name);
+    let field = match name {
+        "vehicle.mass" => &mut body.mass_kg,
+        "vehicle.dragCoefficient" => &mut body.drag_coefficient,
+        "vehicle.frontalArea" => &mut body.frontal_area_m2,
+        "vehicle.rollingResistance" => &mut body.rolling_resistance_coefficient,
+        "environment.airDensity" => &mut body.air_density_kg_per_m3,
+        "environment.gravity" => &mut body.gravity_m_per_s2,
+        _ => return Ok(false),
+    };
+    *field = value
+        .trim()
+        .parse()
+        .with_context(|| format!("parameter `{name}`: `{value}` is not a number"))?;
+    Ok(true)
+}
+
 /// `Cycle::new` checks all this; the fields are public, so check again rather than panic.
 fn check_cycle(cycle: &Cycle) -> Result<()> {
     let name = &cycle.name;
@@ -322,12 +353,13 @@ impl fmt::Display for BackwardResult {
 pub struct BackwardFiles {
     pub json: PathBuf,
     pub csv: PathBuf,
-    pub figure: WrittenFigure,
+    /// Unless left out.
+    pub figure: Option<WrittenFigure>,
 }
 
-/// Writes `backward.json` (the result), `backward.csv` (the per-step powers) and the power
-/// demand figure `backward.svg` / `backward.png` into `out_dir` (created if needed).
-pub fn write_outputs(backward: &Backward, out_dir: &Path) -> Result<BackwardFiles> {
+/// Writes `backward.json` (the result), `backward.csv` (the per-step powers) and, if `figure`,
+/// the power demand figure `backward.svg` / `backward.png` into `out_dir` (created if needed).
+pub fn write_outputs(backward: &Backward, out_dir: &Path, figure: bool) -> Result<BackwardFiles> {
     std::fs::create_dir_all(out_dir)
         .with_context(|| format!("cannot create {}", out_dir.display()))?;
     let json = out_dir.join("backward.json");
@@ -336,14 +368,18 @@ pub fn write_outputs(backward: &Backward, out_dir: &Path) -> Result<BackwardFile
         .with_context(|| format!("cannot write {}", json.display()))?;
     let csv = out_dir.join("backward.csv");
     write_steps_csv(&backward.steps, &csv)?;
-    let figure = power_figure(backward);
-    let figure = plots::save(
-        &figure,
-        &figure.title,
-        out_dir,
-        "backward",
-        plots::FIGURE_SIZE,
-    )?;
+    let figure = if figure {
+        let power = power_figure(backward);
+        Some(plots::save(
+            &power,
+            &power.title,
+            out_dir,
+            "backward",
+            plots::FIGURE_SIZE,
+        )?)
+    } else {
+        None
+    };
     Ok(BackwardFiles { json, csv, figure })
 }
 

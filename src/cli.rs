@@ -1,5 +1,6 @@
 //! The `vehsim` command line: `run` (the whole car over a cycle), `cycles` (the bundled cycles)
-//! and `info` (an FMU's variables).
+//! and `info` (an FMU's variables); `energy` (the backward model of a cycle), `compare` (run
+//! folders side by side) and `report` (a run folder's report.html).
 
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -8,12 +9,16 @@ use std::process::ExitCode;
 use anyhow::{Context, Result, bail};
 use clap::{Args, Parser, Subcommand};
 
+use vehicle::data::VehicleData;
+
 use crate::analysis::{RunInfo, Summary};
 use crate::cosim::RunError;
 use crate::cosim::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource};
 use crate::cosim::fmu::variable_of;
 use crate::cycle::{BUNDLED, Cycle};
 use crate::fmi::{Fmu, ModelDescription};
+use crate::recording::Recording;
+use crate::{backward, compare, plots, report};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -32,7 +37,8 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run the whole car (cycle → driver → powertrain → driver) over a drive cycle: prints a
-    /// summary and writes result.csv and summary.json.
+    /// summary and writes result.csv and summary.json, the figures, the backward model of the
+    /// cycle and report.html.
     Run(RunArgs),
     /// List the bundled drive cycles with their statistics.
     Cycles,
@@ -42,6 +48,41 @@ pub enum Command {
         /// Path of a .fmu archive or an unpacked FMU folder, or `powertrain` / `driver`.
         fmu: String,
     },
+    /// The backward model of a cycle: the wheel power and energy needed to follow it, split
+    /// into inertial, aerodynamic, rolling and grade terms; prints a table and writes
+    /// backward.json, backward.csv and a figure.
+    Energy(EnergyArgs),
+    /// Compare run folders: their summaries side by side, and speed and fuel overlaid against
+    /// distance.
+    Compare(CompareArgs),
+    /// Write report.html in a run folder from what the run wrote there.
+    Report {
+        /// A run folder (with summary.json).
+        dir: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct EnergyArgs {
+    /// A bundled cycle (see `vehsim cycles`) or a CSV file `time_s,speed_mps[,grade]`.
+    #[arg(long, value_name = "NAME|PATH")]
+    pub cycle: String,
+    /// Vehicle data file (TOML or JSON) [default: the built-in reference vehicle].
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// Output folder [default: out/<cycle>].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Run folders (each with summary.json, and result.csv for the figure).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Folder for the overlay figure compare.svg / compare.png.
+    #[arg(long, value_name = "DIR", default_value = "out/compare")]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, Args)]
@@ -85,6 +126,9 @@ pub struct RunArgs {
     /// Print nothing but errors.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Write no figures (the backward model and report.html are still written).
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// The whole program: parse the arguments, run, and turn any error into one line on stderr.
@@ -134,6 +178,12 @@ pub fn execute(cli: Cli) -> Result<()> {
         }
         Command::Info { fmu } => {
             print!("{}", info(&fmu)?);
+            Ok(())
+        }
+        Command::Energy(args) => energy(&args),
+        Command::Compare(args) => compare_runs(&args),
+        Command::Report { dir } => {
+            println!("wrote {}", report::write_run_report(&dir)?.display());
             Ok(())
         }
     }
@@ -218,6 +268,95 @@ pub fn run(args: &RunArgs) -> Result<()> {
             result_csv.display(),
             summary_json.display()
         );
+    }
+    let extras = write_run_results(args, &setup, &finished.recording, &out)?;
+    if !args.quiet {
+        println!("  {:<24}{}", "", extras.join(", "));
+    }
+    Ok(())
+}
+
+/// After a run: its figures (unless `--no-plots`), the backward model of its cycle for the same
+/// car body (`--param` body overrides included) and report.html. Returns the files written.
+fn write_run_results(
+    args: &RunArgs,
+    setup: &CarSetup,
+    recording: &Recording,
+    out: &Path,
+) -> Result<Vec<String>> {
+    let mut vehicle = load_vehicle(setup.vehicle_file.as_deref())?;
+    for (name, value) in &setup.parameters {
+        backward::apply_parameter(&mut vehicle.body, name, value)?;
+    }
+    let mut written = Vec::new();
+    if !args.no_plots {
+        let figures = plots::write_run_plots(recording, &vehicle, out)?;
+        for skipped in &figures.skipped {
+            eprintln!(
+                "warning: figure {} not drawn: {}",
+                skipped.name, skipped.reason
+            );
+        }
+        written.extend(figures.written.iter().map(|f| f.name.clone() + ".svg/.png"));
+    }
+    let model = backward::compute(&setup.cycle, &vehicle.body)?;
+    let files = backward::write_outputs(&model, out, !args.no_plots)?;
+    written.push(file_name(&files.json));
+    written.push(file_name(&files.csv));
+    if files.figure.is_some() {
+        written.push("backward.svg/.png".to_owned());
+    }
+    written.push(file_name(&report::write_run_report(out)?));
+    Ok(written)
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// The vehicle data file, or the built-in reference vehicle.
+fn load_vehicle(file: Option<&Path>) -> Result<VehicleData> {
+    Ok(match file {
+        Some(path) => VehicleData::from_path(path)?,
+        None => VehicleData::reference(),
+    })
+}
+
+/// `vehsim energy`.
+pub fn energy(args: &EnergyArgs) -> Result<()> {
+    let cycle = Cycle::load(&args.cycle)?;
+    let vehicle = load_vehicle(args.vehicle.as_deref())?;
+    let model = backward::compute(&cycle, &vehicle.body)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(&cycle.name));
+    let files = backward::write_outputs(&model, &out, true)?;
+    println!("{}", model.result);
+    let mut written = vec![
+        files.json.display().to_string(),
+        files.csv.display().to_string(),
+    ];
+    if let Some(figure) = &files.figure {
+        written.push(figure.svg.display().to_string());
+        written.push(figure.png.display().to_string());
+    }
+    println!("  wrote {}", written.join(", "));
+    Ok(())
+}
+
+/// `vehsim compare`.
+pub fn compare_runs(args: &CompareArgs) -> Result<()> {
+    let comparison = compare::compare(&args.dirs, &args.out)?;
+    print!("{}", comparison.table);
+    for note in &comparison.notes {
+        eprintln!("warning: not in the figure: {note}");
+    }
+    if let Some(figure) = &comparison.figure {
+        println!("wrote {}, {}", figure.svg.display(), figure.png.display());
     }
     Ok(())
 }
@@ -431,6 +570,34 @@ mod tests {
             args.record.unwrap(),
             ["powertrain.engine.speed", "driver.driver.brakePedal"]
         );
+    }
+
+    #[test]
+    fn result_commands_parse() {
+        let cli =
+            Cli::try_parse_from(["vehsim", "energy", "--cycle", "udds", "--out", "o"]).unwrap();
+        let Command::Energy(args) = cli.command else {
+            panic!("not energy")
+        };
+        assert_eq!(
+            (args.cycle.as_str(), args.out),
+            ("udds", Some(PathBuf::from("o")))
+        );
+        let cli = Cli::try_parse_from(["vehsim", "compare", "a", "b"]).unwrap();
+        let Command::Compare(args) = cli.command else {
+            panic!("not compare")
+        };
+        assert_eq!(args.dirs, [PathBuf::from("a"), PathBuf::from("b")]);
+        assert_eq!(args.out, PathBuf::from("out/compare"));
+        assert!(
+            Cli::try_parse_from(["vehsim", "compare"]).is_err(),
+            "needs a folder"
+        );
+        let cli = Cli::try_parse_from(["vehsim", "run", "--cycle", "udds", "--no-plots"]).unwrap();
+        let Command::Run(args) = cli.command else {
+            panic!("not run")
+        };
+        assert!(args.no_plots);
     }
 
     #[test]

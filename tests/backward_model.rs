@@ -65,7 +65,11 @@ fn a_constant_acceleration_ramp() {
     // Inertial: 1500 * 1 * Σ v_mid = 1500 * 50 = 75 000 J = ½ M v².
     assert!(close(r.net.inertial_j, 75_000.0, 1e-12));
     // Aero: ka Σ v_mid³ = 0.40425 * 2487.5 (Σ (k + ½)³ for k = 0..9) = 1005.571875 J.
-    assert!(close(r.net.aero_j, 1_005.571_875, 1e-12), "{}", r.net.aero_j);
+    assert!(
+        close(r.net.aero_j, 1_005.571_875, 1e-12),
+        "{}",
+        r.net.aero_j
+    );
     // Rolling: kr Σ v_mid = 220.725 * 50.
     assert!(close(r.net.rolling_j, 220.725 * 50.0, 1e-12));
     assert!(close(r.distance_m, 50.0, 1e-12));
@@ -267,7 +271,7 @@ fn outputs_are_written_as_json_csv_and_a_figure() {
     speeds.extend((0..10).rev().map(f64::from));
     let b = backward::compute(&cycle("triangle", &speeds), &body()).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let files = backward::write_outputs(&b, dir.path()).unwrap();
+    let files = backward::write_outputs(&b, dir.path(), true).unwrap();
 
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&files.json).unwrap()).unwrap();
@@ -288,7 +292,7 @@ fn outputs_are_written_as_json_csv_and_a_figure() {
     assert_eq!(rows[0][2], 0.5);
     assert_eq!(rows[0][9], b.steps[0].wheel_w);
 
-    let svg = std::fs::read_to_string(&files.figure.svg).unwrap();
+    let svg = std::fs::read_to_string(&files.figure.as_ref().unwrap().svg).unwrap();
     for text in [
         "Wheel power [kW]",
         "Power terms [kW]",
@@ -298,7 +302,7 @@ fn outputs_are_written_as_json_csv_and_a_figure() {
         assert!(svg.contains(text), "backward.svg lacks {text}");
     }
     assert!(
-        std::fs::read(&files.figure.png)
+        std::fs::read(&files.figure.as_ref().unwrap().png)
             .unwrap()
             .starts_with(b"\x89PNG")
     );
@@ -323,4 +327,27 @@ fn the_table_shows_every_figure() {
     ] {
         assert!(table.contains(label), "table lacks `{label}`:\n{table}");
     }
+}
+
+#[test]
+fn run_parameters_change_the_body() {
+    let mut b = body();
+    assert!(backward::apply_parameter(&mut b, "powertrain.vehicle.mass", "1600").unwrap());
+    assert!(backward::apply_parameter(&mut b, "vehicle.dragCoefficient", " 0.3").unwrap());
+    assert!(!backward::apply_parameter(&mut b, "driver.driver.kp", "8").unwrap());
+    assert!(!backward::apply_parameter(&mut b, "powertrain.engine.inertia", "0.2").unwrap());
+    assert_eq!((b.mass_kg, b.drag_coefficient), (1600.0, 0.3));
+    let err = backward::apply_parameter(&mut b, "powertrain.vehicle.frontalArea", "big")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("frontalArea") && err.contains("big"), "{err}");
+    // Every listed parameter is applied.
+    for name in backward::BODY_PARAMETERS {
+        assert!(
+            backward::apply_parameter(&mut b, name, "1").unwrap(),
+            "{name}"
+        );
+    }
+    assert_eq!(b.mass_kg, 1.0);
+    assert_eq!(b.gravity_m_per_s2, 1.0);
 }

@@ -16,7 +16,7 @@ fn run_folder(dir: &std::path::Path) {
     let summary = summary::summary("udds", 11.99, 844.0, 57);
     std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
     let b = backward::compute(&Cycle::bundled("udds").unwrap(), &vehicle.body).unwrap();
-    backward::write_outputs(&b, dir).unwrap();
+    backward::write_outputs(&b, dir, true).unwrap();
 }
 
 #[test]
