@@ -689,6 +689,49 @@ mod tests {
         );
     }
 
+    /// An archive whose end record defers to the zip64 end record (as a writer does past
+    /// 65535 entries).
+    fn zip64_of(files: &[(&str, &[u8])]) -> Vec<u8> {
+        let mut writer = ZipWriter::new(Cursor::new(Vec::new()));
+        // A zip64 comment makes the writer emit the zip64 end records.
+        writer.set_zip64_comment(Some("zip64"));
+        for (name, contents) in files {
+            writer
+                .start_file(*name, SimpleFileOptions::default())
+                .unwrap();
+            writer.write_all(contents).unwrap();
+        }
+        let mut archive = writer.finish().unwrap().into_inner();
+        let end = archive
+            .windows(4)
+            .rposition(|w| w == END_OF_CENTRAL_DIRECTORY)
+            .unwrap();
+        archive[end + 8..end + 12].copy_from_slice(&[0xFF; 4]);
+        archive
+    }
+
+    #[test]
+    fn zip64_end_records_are_followed() {
+        let (result, _sandbox) = unpack_in_sandbox(
+            &zip64_of(&[("a.txt", b"a"), ("b/c.txt", b"c")]),
+            &Limits::default(),
+        );
+        assert_eq!(
+            fs::read(result.unwrap().root().join("b/c.txt")).unwrap(),
+            b"c"
+        );
+        let limits = Limits {
+            max_entries: 1,
+            ..Limits::default()
+        };
+        assert_refused(
+            &zip64_of(&[("a.txt", b"a"), ("b.txt", b"b")]),
+            &limits,
+            None,
+            "has 2 entries",
+        );
+    }
+
     #[test]
     fn not_a_zip_is_refused() {
         assert_refused(
