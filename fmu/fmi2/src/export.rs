@@ -25,7 +25,9 @@ use crate::uri;
 
 // --- helpers ---------------------------------------------------------------------------------
 
-/// Runs `body` on the instance `c` after the state check, and reports its outcome.
+/// Runs `body` on the instance `c` after the state check, and reports its outcome. Inlined so
+/// that each function's check and body are compiled together (Get/Set/DoStep are hot).
+#[inline(always)]
 unsafe fn call<M: Model>(
     c: fmi2Component,
     function: Function,

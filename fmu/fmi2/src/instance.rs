@@ -13,7 +13,7 @@ use sha2::{Digest, Sha256};
 use crate::description::{causality_name, variability_name};
 use crate::logging::{Category, LOG_ALL, Logger};
 use crate::model::{Failure, Model, Store};
-use crate::state::State;
+use crate::state::{State, States};
 use crate::sys::{
     fmi2Boolean, fmi2Discard, fmi2DoStepStatus, fmi2Error, fmi2Fatal, fmi2LastSuccessfulTime,
     fmi2OK, fmi2Status, fmi2StatusKind, fmi2Terminated,
@@ -105,6 +105,8 @@ pub(crate) struct Instance<M> {
     guid_hash: [u8; 8],
     /// What the last fmi2GetString returned; the pointers stay valid until the next call.
     strings: Vec<CString>,
+    /// One entry per variable, by value reference.
+    access: Box<[Access]>,
 }
 
 impl<M: Model> Instance<M> {
@@ -128,6 +130,7 @@ impl<M: Model> Instance<M> {
             resource_dir,
             guid_hash: guid_hash(guid),
             strings: Vec::new(),
+            access: info.variables.iter().map(Access::of).collect(),
         };
         instance.store.real[0] = instance.clock.time();
         Ok(instance)
@@ -269,10 +272,21 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// The store slot of `vr` if it is a variable of `kind`.
+    #[inline]
+    fn readable(&self, vr: u32, kind: Kind) -> Result<usize, Problem> {
+        match self.access.get(vr as usize) {
+            Some(access) if access.kind == kind => Ok(vr as usize),
+            _ => Err(variable::<M>(vr, kind)
+                .err()
+                .unwrap_or_else(|| Problem::error(format!("value reference {vr} refused")))),
+        }
+    }
+
     pub(crate) fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Problem> {
         self.refresh_before_get()?;
         for (vr, value) in vrs.iter().zip(values) {
-            let slot = slot_of(variable::<M>(*vr, Kind::Real)?);
+            let slot = self.readable(*vr, Kind::Real)?;
             *value = self.store.real[slot];
         }
         Ok(())
@@ -281,7 +295,7 @@ impl<M: Model> Instance<M> {
     pub(crate) fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Problem> {
         self.refresh_before_get()?;
         for (vr, value) in vrs.iter().zip(values) {
-            let slot = slot_of(variable::<M>(*vr, Kind::Integer)?);
+            let slot = self.readable(*vr, Kind::Integer)?;
             *value = self.store.integer[slot];
         }
         Ok(())
@@ -294,7 +308,7 @@ impl<M: Model> Instance<M> {
     ) -> Result<(), Problem> {
         self.refresh_before_get()?;
         for (vr, value) in vrs.iter().zip(values) {
-            let slot = slot_of(variable::<M>(*vr, Kind::Boolean)?);
+            let slot = self.readable(*vr, Kind::Boolean)?;
             *value = fmi2Boolean::from(self.store.boolean[slot]);
         }
         Ok(())
@@ -305,7 +319,7 @@ impl<M: Model> Instance<M> {
         self.refresh_before_get()?;
         self.strings.clear();
         for vr in vrs {
-            let slot = slot_of(variable::<M>(*vr, Kind::String)?);
+            let slot = self.readable(*vr, Kind::String)?;
             // A C string cannot hold NUL; the model's text is cut at none, the NULs are dropped.
             let text = self.store.string[slot].replace('\0', "");
             self.strings.push(CString::new(text).unwrap_or_default());
@@ -318,11 +332,9 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Problem> {
         for (vr, value) in vrs.iter().zip(values) {
-            let variable = self.settable(*vr, Kind::Real)?;
-            if !value.is_finite() {
-                return Err(refused(variable, value, "not a finite number"));
+            if !(self.accepts(*vr, Kind::Real, *value) && value.is_finite()) {
+                return Err(self.refusal(*vr, Kind::Real, *value, value));
             }
-            check_range(variable, *value, value)?;
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.store.real[*vr as usize] = *value;
@@ -333,8 +345,9 @@ impl<M: Model> Instance<M> {
 
     pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Problem> {
         for (vr, value) in vrs.iter().zip(values) {
-            let variable = self.settable(*vr, Kind::Integer)?;
-            check_range(variable, f64::from(*value), value)?;
+            if !self.accepts(*vr, Kind::Integer, f64::from(*value)) {
+                return Err(self.refusal(*vr, Kind::Integer, f64::from(*value), value));
+            }
         }
         for (vr, value) in vrs.iter().zip(values) {
             self.store.integer[*vr as usize] = *value;
@@ -351,8 +364,11 @@ impl<M: Model> Instance<M> {
         values: &[fmi2Boolean],
     ) -> Result<(), Problem> {
         for (vr, value) in vrs.iter().zip(values) {
-            let variable = self.settable(*vr, Kind::Boolean)?;
+            if !self.accepts(*vr, Kind::Boolean, 0.0) {
+                return Err(self.refusal(*vr, Kind::Boolean, 0.0, value));
+            }
             if !matches!(*value, 0 | 1) {
+                let variable = variable::<M>(*vr, Kind::Boolean)?;
                 return Err(refused(
                     variable,
                     value,
@@ -390,36 +406,64 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    /// The variable `vr`, if it is of `kind` and the standard lets it be set in this state:
-    /// parameters (fixed) before the end of initialization, tunable parameters and inputs also
-    /// between steps; never `time`, outputs, locals, calculated parameters or constants.
+    /// The variable `vr`, if it is of `kind` and [`settable_states`] has the current state;
+    /// otherwise the refusal, saying why.
     pub(crate) fn settable(&self, vr: u32, kind: Kind) -> Result<&'static Variable, Problem> {
         let variable = variable::<M>(vr, kind)?;
-        let initializing = matches!(self.state, State::Instantiated | State::InitializationMode);
-        let between_steps = self.state == State::StepComplete;
-        let forbidden = match (variable.causality, variable.variability) {
+        if settable_states(variable).contains(self.state) {
+            return Ok(variable);
+        }
+        let reason = match (variable.causality, variable.variability) {
             (Causality::Independent, _) => {
-                Some("is the independent variable: time advances only by fmi2DoStep")
+                "is the independent variable: time advances only by fmi2DoStep"
             }
             (Causality::Output | Causality::Local | Causality::CalculatedParameter, _) => {
-                Some("is computed by the model and cannot be set")
+                "is computed by the model and cannot be set"
             }
-            (_, Variability::Constant) => Some("is a constant"),
-            (Causality::Parameter, Variability::Fixed) if !initializing => {
-                Some("is a fixed parameter: it can be set only before fmi2ExitInitializationMode")
+            (_, Variability::Constant) => "is a constant",
+            (Causality::Parameter, Variability::Fixed) => {
+                "is a fixed parameter: it can be set only before fmi2ExitInitializationMode"
             }
-            (Causality::Parameter | Causality::Input, _) if initializing || between_steps => None,
-            _ => Some("cannot be set in this state"),
+            _ => "cannot be set in this state",
         };
-        match forbidden {
-            None => Ok(variable),
-            Some(reason) => Err(Problem::error(format!(
-                "`{}` (value reference {vr}, {} {}) {reason} (the instance is in {:?})",
-                variable.name,
-                variability_name(variable.variability),
-                causality_name(variable.causality),
-                self.state
-            ))),
+        Err(Problem::error(format!(
+            "`{}` (value reference {vr}, {} {}) {reason} (the instance is in {:?})",
+            variable.name,
+            variability_name(variable.variability),
+            causality_name(variable.causality),
+            self.state
+        )))
+    }
+
+    /// The fast check of every element of a Set: `vr` is a variable of `kind`, settable now,
+    /// and `value` (Real or Integer as f64; anything in range for the other kinds) within its
+    /// bounds.
+    #[inline]
+    fn accepts(&self, vr: u32, kind: Kind, value: f64) -> bool {
+        match self.access.get(vr as usize) {
+            Some(access) => {
+                access.kind == kind
+                    && access.settable_in.contains(self.state)
+                    && access.min <= value
+                    && value <= access.max
+            }
+            None => false,
+        }
+    }
+
+    /// Why [`Self::accepts`] refused: the detailed checks, in the order a reader expects.
+    #[cold]
+    fn refusal(&self, vr: u32, kind: Kind, value: f64, shown: &dyn std::fmt::Display) -> Problem {
+        let variable = match self.settable(vr, kind) {
+            Ok(variable) => variable,
+            Err(problem) => return problem,
+        };
+        if !value.is_finite() {
+            return refused(variable, shown, "not a finite number");
+        }
+        match check_range(variable, value, shown) {
+            Err(problem) => problem,
+            Ok(()) => refused(variable, shown, "not accepted"),
         }
     }
 
@@ -598,6 +642,43 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// Where the standard lets a variable be set (FMI 2.0, section 4.2.4): fixed parameters
+/// before the end of initialization, tunable parameters and inputs also between steps; never
+/// `time`, outputs, locals, calculated parameters or constants.
+pub(crate) const fn settable_states(variable: &Variable) -> States {
+    use State::{InitializationMode, Instantiated, StepComplete};
+    const INITIALIZING: States = States::of(&[Instantiated, InitializationMode]);
+    const ALSO_BETWEEN_STEPS: States =
+        States::of(&[Instantiated, InitializationMode, StepComplete]);
+    match (variable.causality, variable.variability) {
+        (_, Variability::Constant) => States::NONE,
+        (Causality::Parameter, Variability::Fixed) => INITIALIZING,
+        (Causality::Parameter | Causality::Input, _) => ALSO_BETWEEN_STEPS,
+        _ => States::NONE,
+    }
+}
+
+/// What every Get/Set checks of a variable, packed small and indexed by value reference (the
+/// table's `Variable` is looked up again only to explain a refusal).
+#[derive(Clone, Copy, Debug)]
+struct Access {
+    kind: Kind,
+    settable_in: States,
+    min: f64,
+    max: f64,
+}
+
+impl Access {
+    fn of(variable: &Variable) -> Access {
+        Access {
+            kind: variable.kind,
+            settable_in: settable_states(variable),
+            min: variable.min.unwrap_or(f64::NEG_INFINITY),
+            max: variable.max.unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
 fn guid_hash(guid: &str) -> [u8; 8] {
     let digest = Sha256::digest(guid.as_bytes());
     let mut hash = [0; 8];
@@ -632,12 +713,6 @@ fn with_article(kind: Kind) -> &'static str {
         Kind::Boolean => "a Boolean",
         Kind::String => "a String",
     }
-}
-
-/// The store slot of a variable: its value reference (references are dense, checked at
-/// instantiation).
-fn slot_of(variable: &Variable) -> usize {
-    variable.value_reference as usize
 }
 
 fn refused(variable: &Variable, value: &dyn std::fmt::Display, why: &str) -> Problem {

@@ -277,9 +277,21 @@ impl Function {
     }
 
     pub const fn allowed_in(self, state: State) -> bool {
-        self.rule().1.contains(state)
+        ALLOWED[self as usize].contains(state)
     }
 }
+
+/// The states of [`Function::rule`] for every function, computed at compile time (the check
+/// runs on every call), indexed by `Function as usize`.
+const ALLOWED: [States; Function::ALL.len()] = {
+    let mut allowed = [States::NONE; Function::ALL.len()];
+    let mut i = 0;
+    while i < allowed.len() {
+        allowed[Function::ALL[i] as usize] = Function::ALL[i].rule().1;
+        i += 1;
+    }
+    allowed
+};
 
 #[cfg(test)]
 mod tests {
