@@ -207,6 +207,27 @@ pub fn render(input: &ReportInput) -> Result<String> {
     Ok(html)
 }
 
+/// The powertrain's energies in the order energy flows, from the fuel to the road; others
+/// follow in name order.
+const ENERGY_ORDER: [&str; 16] = [
+    "fuel",
+    "engineLoss",
+    "engine",
+    "engineInertia",
+    "torqueConverterLoss",
+    "transmissionLoss",
+    "differentialLoss",
+    "tireSlipLoss",
+    "wheel",
+    "wheelTraction",
+    "brake",
+    "aero",
+    "rolling",
+    "grade",
+    "kinetic",
+    "regen",
+];
+
 /// The energies of the run (`energy.change_j`) with their share of the fuel energy, and the
 /// balance residuals (`energy.residuals`), when the summary has them.
 fn energy_section(html: &mut String, summary: &Value) {
@@ -222,8 +243,13 @@ fn energy_section(html: &mut String, summary: &Value) {
         .filter(|f| *f > 0.0);
     html.push_str("<h2 id=\"energy\">Energy split</h2>\n<table>\n");
     header(html, &["energy"], &["kJ", "share of fuel energy"]);
-    for (name, value) in changes {
-        let Some(joules) = value.as_f64() else {
+    let mut names: Vec<&String> = changes.keys().collect();
+    names.sort_by_key(|n| {
+        let rank = ENERGY_ORDER.iter().position(|o| o == n);
+        (rank.unwrap_or(ENERGY_ORDER.len()), n.as_str())
+    });
+    for name in names {
+        let Some(joules) = changes[name].as_f64() else {
             continue;
         };
         let share = fuel.map_or("–".into(), |f| format!("{:.2} %", 100.0 * joules / f));

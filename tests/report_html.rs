@@ -42,7 +42,18 @@ fn the_report_holds_the_tables_and_every_figure() {
     ] {
         assert!(html.contains(row), "missing row {row}");
     }
-    // Energy split: 500 kJ of engine work is 25 % of the 2 MJ of fuel.
+    // Energy split in the order energy flows: fuel, engine, brake, kinetic.
+    let order: Vec<usize> = [
+        "<td>fuel</td>",
+        "<td>engine</td>",
+        "<td>brake</td>",
+        "<td>kinetic</td>",
+    ]
+    .iter()
+    .map(|cell| html.find(cell).unwrap())
+    .collect();
+    assert!(order.windows(2).all(|w| w[0] < w[1]), "{order:?}");
+    // 500 kJ of engine work is 25 % of the 2 MJ of fuel.
     assert!(html.contains("<td>engine</td><td class=\"n\">500.0</td><td class=\"n\">25.00 %</td>"));
     assert!(html.contains(
         "<td>fuel = engine + engineLoss</td><td class=\"n\">0.5</td><td class=\"n\">2.50e-7</td>"
