@@ -3,6 +3,8 @@
 //! whatever status it is asked for, which shows what our own FMUs cannot: formatted and long log
 //! messages, Fatal, missing functions, a wrong version, and exactly what Drop calls.
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::ffi::{CStr, c_char};
 use std::fs;
 use std::io::Write;
@@ -11,6 +13,39 @@ use std::process::Command;
 
 use tempfile::TempDir;
 use vehsim::fmi::{Fmu, ImportError, Instance, Status, ValueType};
+
+/// Counts this thread's allocations while `COUNTING` is set, to check the stepping paths.
+struct CountingAllocator;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_allocation() {
+    let _ = COUNTING.try_with(|counting| {
+        if counting.get() {
+            let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_allocation();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, pointer: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(pointer, layout) }
+    }
+    unsafe fn realloc(&self, pointer: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        count_allocation();
+        unsafe { System.realloc(pointer, layout, size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: CountingAllocator = CountingAllocator;
 
 const FIXTURES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/import");
 
@@ -453,9 +488,41 @@ fn a_guid_the_binary_does_not_know_fails_instantiation_with_its_message() {
 }
 
 #[test]
+fn stepping_with_get_and_set_does_not_allocate() {
+    let probe = probe();
+    let fmu = Fmu::open(&probe.folder).unwrap();
+    let mut instance = initialized(&fmu, "probe");
+    let (mut reals, mut integers, mut booleans) = ([0.0; 3], [0; 2], [false]);
+    // The first boolean call sizes the conversion buffer.
+    instance.set_boolean(&[0], &[true]).unwrap();
+    instance.get_boolean(&[0], &mut booleans).unwrap();
+
+    COUNTING.with(|c| c.set(true));
+    for n in 0..10_000 {
+        instance.set_real(&[U], &[0.5]).unwrap();
+        instance.set_integer(&[MODE], &[0]).unwrap();
+        instance.set_boolean(&[0], &[n % 2 == 0]).unwrap();
+        instance.do_step(f64::from(n) * 0.01, 0.01).unwrap();
+        instance.get_real(&[0, U, Y], &mut reals).unwrap();
+        instance.get_integer(&[MODE, STEPS], &mut integers).unwrap();
+        instance.get_boolean(&[0], &mut booleans).unwrap();
+    }
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(
+        ALLOCATIONS.with(Cell::get),
+        0,
+        "allocations in the stepping paths"
+    );
+    assert_eq!(integers[1], 10_000);
+}
+
+#[test]
 fn an_instance_moves_to_another_thread() {
     fn assert_send<T: Send>() {}
+    fn assert_send_sync<T: Send + Sync>() {}
     assert_send::<Instance>();
+    // An Fmu is shared between threads (Arc) that each run their own instances.
+    assert_send_sync::<Fmu>();
     let probe = probe();
     let fmu = Fmu::open(&probe.folder).unwrap();
     let mut instance = initialized(&fmu, "probe");
