@@ -111,31 +111,29 @@ impl Ecu {
         self.params.governor_kp * (self.params.idle_speed - engine_speed) + self.governor_integral
     }
 
-    fn command(&self, pedal: f64, engine_speed: f64, full: f64, closed: f64) -> f64 {
-        let governor = self
-            .governor_request(engine_speed)
-            .clamp(closed, full.max(closed));
+    fn command(&self, pedal: f64, engine_speed: f64, full: f64) -> f64 {
         let pedal = pedal.clamp(0.0, 1.0);
+        let request = self.governor_request(engine_speed);
         if pedal > 0.0 {
-            (pedal * full).max(governor).max(0.0)
-        } else {
-            governor
+            // The result is at least 0, so the governor's lower clamp (the closed-throttle
+            // torque, <= 0) cannot matter: skip looking it up.
+            return (pedal * full).max(request.min(full.max(0.0))).max(0.0);
         }
+        let closed = self.engine.closed_throttle_torque_nm(engine_speed);
+        request.clamp(closed, full.max(closed))
     }
 
     /// The torque command for `pedal` (0..1) at `engine_speed` (rad/s) with the current
     /// governor state, N.m.
     pub fn torque_command(&self, pedal: f64, engine_speed: f64) -> f64 {
         let full = self.engine.max_torque_nm(engine_speed);
-        let closed = self.engine.closed_throttle_torque_nm(engine_speed);
-        self.command(pedal, engine_speed, full, closed)
+        self.command(pedal, engine_speed, full)
     }
 
     /// Advance the governor over `step` seconds with the inputs held and return the torque
     /// command at the end of the step, N.m.
     pub fn advance(&mut self, pedal: f64, engine_speed: f64, step: f64) -> f64 {
         let full = self.engine.max_torque_nm(engine_speed);
-        let closed = self.engine.closed_throttle_torque_nm(engine_speed);
         let deficit = self.params.idle_speed - engine_speed;
         let request = self.governor_request(engine_speed);
         let governing = request > pedal.clamp(0.0, 1.0) * full;
@@ -145,7 +143,7 @@ impl Ecu {
                 + self.params.governor_ki * deficit * step)
                 .clamp(0.0, self.governor_ceiling);
         }
-        self.command(pedal, engine_speed, full, closed)
+        self.command(pedal, engine_speed, full)
     }
 }
 
