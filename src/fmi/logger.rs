@@ -133,3 +133,84 @@ unsafe fn lossy(text: *const c_char) -> String {
         .to_string_lossy()
         .into_owned()
 }
+
+#[cfg(test)]
+mod tests {
+    use std::ffi::CString;
+
+    use super::*;
+
+    fn environment(state: &LogState) -> *mut c_void {
+        state as *const LogState as *mut c_void
+    }
+
+    #[test]
+    fn problems_are_kept_until_taken_and_ok_messages_are_not() {
+        let state = LogState::new("plant", false);
+        state.record(Some(Status::Ok), "initialized");
+        assert_eq!(state.take_last_problem(), "");
+        state.record(Some(Status::Warning), "first");
+        state.record(Some(Status::Error), "second");
+        assert_eq!(state.take_last_problem(), "second");
+        assert_eq!(state.take_last_problem(), "", "taking clears");
+        state.record(
+            None,
+            "a status the standard does not define is a problem too",
+        );
+        assert!(state.take_last_problem().starts_with("a status"));
+    }
+
+    #[test]
+    fn the_c_shim_formats_with_the_fmus_arguments() {
+        let state = LogState::new("plant", false);
+        unsafe {
+            vehsim_fmi2_logger(
+                environment(&state),
+                c"plant".as_ptr(),
+                3,
+                c"logStatusError".as_ptr(),
+                c"%s = %d%% of %.1f".as_ptr(),
+                c"gear".as_ptr(),
+                5 as c_int,
+                2.25f64,
+            );
+        }
+        assert_eq!(state.take_last_problem(), "gear = 5% of 2.2");
+        // A message longer than the shim's stack buffer is formatted in full.
+        let long = CString::new("y".repeat(5000)).unwrap();
+        unsafe {
+            vehsim_fmi2_logger(
+                environment(&state),
+                c"plant".as_ptr(),
+                2,
+                c"".as_ptr(),
+                c"<%s>".as_ptr(),
+                long.as_ptr(),
+            );
+        }
+        assert_eq!(state.take_last_problem(), format!("<{}>", "y".repeat(5000)));
+    }
+
+    #[test]
+    fn null_pointers_from_an_fmu_do_not_crash() {
+        let state = LogState::new("plant", false);
+        unsafe {
+            vehsim_fmi2_logger(
+                environment(&state),
+                std::ptr::null(),
+                3,
+                std::ptr::null(),
+                std::ptr::null(),
+            );
+            vehsim_fmi2_logger(
+                std::ptr::null_mut(),
+                std::ptr::null(),
+                3,
+                std::ptr::null(),
+                c"lost %d".as_ptr(),
+                1 as c_int,
+            );
+        }
+        assert_eq!(state.take_last_problem(), "");
+    }
+}
