@@ -6,26 +6,37 @@
 //!
 //! # Making an FMU
 //!
-//! ```ignore
-//! // Cargo.toml: [lib] crate-type = ["cdylib", "rlib"], dependencies fmi2 and serde.
-//! use fmi2::{Causality::*, Kind::*, Variability::*, *};
+//! ```
+//! // Cargo.toml: [lib] crate-type = ["cdylib", "rlib"]; dependencies fmi2 and serde.
+//! use fmi2::Causality::{Independent, Input, Output};
+//! use fmi2::{Failure, Kind::Real, Log, Model, ModelInfo, Start, Store, Variability::Continuous, Variable};
 //!
 //! static VARIABLES: [Variable; 3] = [
-//!     Variable { unit: Some("s"), ..Variable::new("time", 0, Real, Independent, Continuous, "Time") },
-//!     Variable { start: Some(Start::Real(0.0)), ..Variable::new("u", 1, Real, Input, Continuous, "Input") },
+//!     Variable::new("time", 0, Real, Independent, Continuous, "Simulation time"),
+//!     Variable { start: Some(Start::Real(0.0)), ..Variable::new("u", 1, Real, Input, Continuous, "In") },
 //!     Variable::new("y", 2, Real, Output, Continuous, "Twice the input"),
 //! ];
-//! static INFO: ModelInfo = ModelInfo { model_identifier: "doubler", variables: &VARIABLES, /* … */ };
-//!
+//! # static INFO: ModelInfo = ModelInfo { model_identifier: "doubler", model_name: "Doubler",
+//! #     description: "", version: "1", generation_tool: "", units: &[], variables: &VARIABLES,
+//! #     default_experiment: fmi2::DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1 } };
 //! #[derive(Clone, serde::Serialize, serde::Deserialize)]
 //! pub struct Doubler;
+//!
 //! impl Model for Doubler {
-//!     fn info() -> &'static ModelInfo { &INFO }
-//!     fn instantiate(_: Option<&std::path::Path>) -> Result<Self, String> { Ok(Doubler) }
-//!     fn initialize(&mut self, s: &mut Store, _: f64, _: &dyn Log) -> Result<(), String> { s.real[2] = 2.0 * s.real[1]; Ok(()) }
-//!     fn do_step(&mut self, s: &mut Store, _: f64, _: f64, _: &dyn Log) -> Result<(), Failure> { s.real[2] = 2.0 * s.real[1]; Ok(()) }
+//!     fn info() -> &'static ModelInfo { &INFO } // INFO: identifier, units, experiment, VARIABLES
+//!     fn instantiate(_resources: Option<&std::path::Path>) -> Result<Self, String> { Ok(Doubler) }
+//!     fn initialize(&mut self, s: &mut Store, _t0: f64, _: &dyn Log) -> Result<(), String> {
+//!         s.real[2] = 2.0 * s.real[1];
+//!         Ok(())
+//!     }
+//!     fn do_step(&mut self, s: &mut Store, _t: f64, _h: f64, _: &dyn Log) -> Result<(), Failure> {
+//!         s.real[2] = 2.0 * s.real[1];
+//!         Ok(())
+//!     }
 //! }
+//!
 //! fmi2::export_fmu!(Doubler);
+//! # assert_eq!(fmi2::description::validate(Doubler::info()), Ok(()));
 //! ```
 //!
 //! Then write the committed `modelDescription.xml` with a drift test calling
@@ -48,6 +59,18 @@
 //!   abort of the importing process. (An FMU crate must not build with `panic = "abort"`.)
 //! - Unsupported (declared so in the XML): directional derivatives, input and output
 //!   derivatives, asynchronous steps, model exchange.
+//!
+//! # What the layer expects of a model
+//!
+//! - [`Store`] vectors are indexed by value reference; `store.real[0]` is `time`, kept by the
+//!   layer. The model writes every output in `initialize` and `do_step`, and reads parameters
+//!   and inputs there (a tunable parameter or input set between steps applies from the next).
+//! - `initialize` may run several times in initialization mode (each time outputs are read
+//!   after a set): it must start from the store, not from its previous result.
+//! - [`Failure::Discard`] should leave the model as it was at the start of the step: the
+//!   instance is then in StepFailed, and an importer goes on only by restoring an FMU state.
+//! - The model is plain data whose serde form postcard can read back (no `#[serde(flatten)]`
+//!   or untagged enums): that is what FMU-state serialization stores.
 //!
 //! Messages go to the importer's logger in the categories of [`logging::Category`]; errors
 //! always, the others when logging is on. Several instances in one process share nothing.

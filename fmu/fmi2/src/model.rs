@@ -74,7 +74,8 @@ pub trait Log {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Failure {
     /// The step was not taken (for example the input is outside what the model can handle);
-    /// the importer may retry with a smaller step.
+    /// the importer may retry with a smaller step after restoring an FMU state (the instance
+    /// is in StepFailed, where fmi2DoStep is not allowed). Leave the model as it was at `time`.
     Discard(String),
     Error(String),
     Fatal(String),

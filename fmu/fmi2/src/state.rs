@@ -1,6 +1,6 @@
 //! The FMI 2.0 co-simulation state machine (standard, section 4.2.4) as one table: for every API
 //! function, the set of states in which it may be called. Every exported function checks its
-//! row once, and a call outside it fails with "<function>: illegal call sequence".
+//! row once, and a call outside it fails with "`<function>: illegal call sequence`".
 
 use serde::{Deserialize, Serialize};
 
