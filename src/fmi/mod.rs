@@ -19,7 +19,9 @@
 //! `modelDescription.xml` ([`ModelDescription`]), loads `binaries/<platform>/<modelIdentifier>`
 //! and resolves every fmi2 function once. Each step of that refuses bad input with an
 //! [`ImportError`] that names the file and the problem. A running [`Instance`] returns an
-//! [`FmiError`] for every status worse than Warning, with the message the FMU logged.
+//! [`FmiError`] for every status worse than Warning, with the message the FMU logged. After a
+//! Fatal status no function of any instance of that FMU is called again (not even
+//! fmi2FreeInstance, as the standard says), and its binary is never unloaded.
 
 pub mod archive;
 mod error;
