@@ -62,32 +62,35 @@ def test_coasting_in_neutral_follows_the_road_load_equation(powertrain):
     assert trace["energy.aero"][-1] == pytest.approx(aero_work, rel=5e-3)
 
 
-def test_standing_on_the_brakes_in_first_gear_with_the_engine_idling(powertrain, driver):
-    """The driver FMU's ECU governs idle (target speed 0), the brakes are fully applied in
-    first gear: the car must stand still and the engine must hold its idle speed."""
+def _idle_on_the_brakes(powertrain, driver, brake_torque, initial_speed=0.0, duration=20.0):
+    """The plant in first gear with `brake_torque` applied, its engine torque commanded by the
+    driver FMU's ECU with a target speed of 0 (so the idle governor is the product's own)."""
     plant, controller = powertrain(), driver()
-    brake = controller.start("brake.maxTorque")
-    idle = plant.start("engine.idleSpeed")
-    plant.initialize({"transmission.gearCommand": 1, "brake.torqueCommand": brake})
-    controller.initialize({"cycle.speed": 0.0, "cycle.speedAhead": 0.0, "vehicle.speed": 0.0, "engine.speed": idle})
-
+    plant.initialize({"transmission.gearCommand": 1, "brake.torqueCommand": brake_torque,
+                      "vehicle.initialSpeed": initial_speed})
+    controller.initialize({"cycle.speed": 0.0, "cycle.speedAhead": 0.0, "vehicle.speed": initial_speed,
+                           "engine.speed": plant.start("engine.idleSpeed")})
     names = ["vehicle.speed", "vehicle.distance", "engine.speed", "engine.torque", "torqueConverter.speedRatio",
-             "torqueConverter.turbineTorque", "energy.engine", "energy.torqueConverterLoss",
-             "energy.engineInertia", "energy.brake"]
-    state = {}
+             "torqueConverter.turbineTorque", "wheel.tractiveForce", "energy.engine",
+             "energy.torqueConverterLoss", "energy.engineInertia"]
 
     def inputs(t):
         speed, engine_speed = plant.get_reals(["vehicle.speed", "engine.speed"])
         controller.set_values({"cycle.speed": 0.0, "cycle.speedAhead": 0.0,
                                "vehicle.speed": speed, "engine.speed": engine_speed})
         controller.fmu.doStep(t, STEP)
-        state["torque"] = controller.get("engine.torqueCommand")
-        return {"engine.torqueCommand": state["torque"], "transmission.gearCommand": 1,
-                "brake.torqueCommand": brake}
+        return {"engine.torqueCommand": controller.get("engine.torqueCommand"), "transmission.gearCommand": 1,
+                "brake.torqueCommand": brake_torque}
 
-    trace = step_plant(plant, inputs, 20.0, STEP, names)
-    time = trace["time"]
-    settled = time >= 10.0
+    return plant, step_plant(plant, inputs, duration, STEP, names)
+
+
+def test_standing_on_the_brakes_in_first_gear_with_the_engine_idling(powertrain, driver):
+    """Full brakes in first gear from rest: the car stands still and the engine holds idle."""
+    brake = driver().start("brake.maxTorque")
+    plant, trace = _idle_on_the_brakes(powertrain, driver, brake)
+    idle = plant.start("engine.idleSpeed")
+    settled = trace["time"] >= 10.0
 
     assert np.abs(trace["vehicle.speed"]).max() < 1e-3, "the car creeps on its brakes"
     assert abs(trace["vehicle.distance"][-1]) < 1e-3
@@ -103,6 +106,49 @@ def test_standing_on_the_brakes_in_first_gear_with_the_engine_idling(powertrain,
     stored = trace["energy.engineInertia"][-1] - trace["energy.engineInertia"][0]
     assert engine_work > 0.0
     assert trace["energy.torqueConverterLoss"][-1] + stored == pytest.approx(engine_work, rel=5e-3)
+
+
+@pytest.fixture(scope="module")
+def creep_torque(powertrain_fmu, powertrain_dir, driver_fmu, driver_dir):
+    """The wheel torque the idling engine drives a braked car with, through the stalled converter."""
+    slaves = []
+
+    def make(path, folder):
+        def new():
+            slaves.append(support.Slave(path, folder))
+            return slaves[-1]
+
+        return new
+
+    driver = make(driver_fmu, driver_dir)
+    brake = driver().start("brake.maxTorque")
+    plant, standing = _idle_on_the_brakes(make(powertrain_fmu, powertrain_dir), driver, brake, duration=5.0)
+    torque = standing["wheel.tractiveForce"][-1] * plant.start("wheel.radius")
+    for slave in slaves:
+        slave.free()
+    assert torque > 0.0, "an idling engine in gear drives the wheels through the converter"
+    return torque
+
+
+@pytest.mark.parametrize("initial_speed", [1.0, 2.0, 3.0])
+@pytest.mark.parametrize("brake_over_creep", [1.5, 2.0, 2.5, 3.0])
+def test_a_rolling_stop_on_the_brakes_stays_stopped(powertrain, driver, creep_torque, initial_speed,
+                                                     brake_over_creep):
+    """Braking to a stop in first gear with more torque than the idling converter drives the
+    wheels with: once stopped, the car stays stopped (no creep, no stick-slip)."""
+    brake = brake_over_creep * creep_torque
+    _, trace = _idle_on_the_brakes(powertrain, driver, brake, initial_speed=initial_speed, duration=15.0)
+    speed, time = trace["vehicle.speed"], trace["time"]
+    last = time >= 10.0
+    assert np.abs(speed[last]).max() < 1e-3, (
+        f"from {initial_speed} m/s on {brake:.0f} N.m of brake torque ({brake_over_creep} times the creep "
+        f"torque) the car still moves after 10 s, up to {np.abs(speed[last]).max():.4f} m/s"
+    )
+    stopped = np.flatnonzero(np.abs(speed) < 1e-3)[0]
+    assert np.abs(speed[stopped:]).max() < 1e-3, "the stopped car moves again (stick-slip)"
+    assert speed.min() > -1e-3, "the car rolls backwards"
+    distance = trace["vehicle.distance"][last]
+    assert distance.max() - distance.min() < 1e-3
 
 
 def _full_throttle_launch(powertrain, duration=5.0):
