@@ -1,5 +1,5 @@
 """Fixtures of the fmpy tests: the packaged FMUs (target/fmu/*.fmu, built by
-scripts/build_fmus.sh), unpacked once per session, and instances freed after each test.
+scripts/build_fmus.sh), unpacked once per test run, and instances freed after each test.
 A missing FMU fails every test that needs it, with the command that builds it."""
 
 import shutil

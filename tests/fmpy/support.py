@@ -1,4 +1,4 @@
-"""Shared helpers of the fmpy tests: where the packaged FMUs are, and a thin wrapper over
+"""Code shared by the fmpy tests: where the packaged FMUs are, and a thin wrapper over
 fmpy's FMU2Slave that addresses variables by name and records what the FMU logs."""
 
 from __future__ import annotations
