@@ -332,6 +332,22 @@ mod tests {
     }
 
     #[test]
+    fn neutral_at_standstill_is_read_from_its_boolean_parameter() {
+        let mut s = store();
+        s.boolean[vr::NEUTRAL_AT_STANDSTILL as usize] = true;
+        s.assigned[vr::NEUTRAL_AT_STANDSTILL as usize] = true;
+        let mut driver = initialized(&mut s);
+        assert_eq!(s.integer[vr::GEAR_COMMAND as usize], 0);
+        // The trace moves off: 1st at once.
+        set_real(&mut s, vr::CYCLE_SPEED, 0.5);
+        driver
+            .do_step(&mut s, 0.0, 0.01, &Messages::default())
+            .unwrap();
+        assert_eq!(s.integer[vr::GEAR_COMMAND as usize], 1);
+        assert!(real(&s, vr::ACCELERATOR_PEDAL) > 0.0);
+    }
+
+    #[test]
     fn initialization_outputs_follow_the_inputs_and_are_idempotent() {
         let mut s = store();
         set_real(&mut s, vr::CYCLE_SPEED, 10.0);

@@ -5,7 +5,15 @@
 //! gear's up curve and the next gear's down curve is the hysteresis. On top of the schedule:
 //!
 //! - a shift is made only once its condition has held for `shift_delay` without a break, and
-//!   only after the current gear has been engaged for `dwell_time` (no gear hunting);
+//!   only after the current gear has been engaged for `dwell_time`;
+//! - a shift is only asked for if the new gear's own curve would not send it straight back
+//!   with the pedal the new gear needs. The pedal of a closed-loop driver follows the ratio
+//!   (same wheel torque: the engine torque scales with the ratio, and the engine speed moves
+//!   along the full-load curve), and the schedule's curves are steep in pedal, so without this
+//!   check an upshift at part load lands below the next gear's kick-down point and the gears
+//!   hunt at the dwell period. The predicted pedal is given a margin of
+//!   [`PEDAL_PREDICTION_MARGIN`]; a floored pedal (kick-down) is not second-guessed, and no
+//!   downshift takes the engine past its maximum speed;
 //! - no upshift while the brake pedal is pressed; downshifts follow the schedule as the car
 //!   slows, and once it is held at standstill the gear goes straight to 1st;
 //! - the car starts in 1st and never selects neutral, unless `neutral_at_standstill` asks for
