@@ -28,6 +28,9 @@ pub const EPA_TIME_TOLERANCE_S: f64 = 1.0;
 /// Fuel economy the seed report's Simulink model published, km/L, per cycle.
 pub const SEED_PUBLISHED_KM_PER_L: [(&str, f64); 2] = [("udds", 14.2054), ("hwfet", 16.5012)];
 
+/// Width of the label column of [`Summary::table`] (and of lines printed after it).
+pub const LABEL_WIDTH: usize = 28;
+
 /// Recorded columns the analysis reads.
 pub const VEHICLE_SPEED: &str = "powertrain.vehicle.speed";
 pub const VEHICLE_DISTANCE: &str = "powertrain.vehicle.distance";
@@ -177,7 +180,7 @@ impl Summary {
     pub fn table(&self) -> String {
         let mut out = String::new();
         let mut line = |label: &str, value: String| {
-            let _ = writeln!(out, "  {label:<24}{value}");
+            let _ = writeln!(out, "  {label:<LABEL_WIDTH$}{value}");
         };
         let c = &self.cycle_statistics;
         line(

@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand};
 
 use vehicle::data::VehicleData;
 
-use crate::analysis::{RunInfo, Summary};
+use crate::analysis::{LABEL_WIDTH, RunInfo, Summary};
 use crate::cosim::RunError;
 use crate::cosim::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource};
 use crate::cosim::fmu::variable_of;
@@ -263,15 +263,16 @@ pub fn run(args: &RunArgs) -> Result<()> {
         println!("vehsim run: {}", summary.cycle);
         print!("{}", summary.table());
         println!(
-            "  {:<24}{}, {}",
+            "  {:<w$}{}, {}",
             "wrote",
             result_csv.display(),
-            summary_json.display()
+            summary_json.display(),
+            w = LABEL_WIDTH
         );
     }
     let extras = write_run_results(args, &setup, &finished.recording, &out)?;
     if !args.quiet {
-        println!("  {:<24}{}", "", extras.join(", "));
+        println!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
     }
     Ok(())
 }

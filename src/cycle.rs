@@ -138,17 +138,21 @@ impl Cycle {
         BUNDLED.iter().map(|c| c.name)
     }
 
-    /// A bundled cycle by name, or a CSV file if `name_or_path` looks like a path (has a path
-    /// separator or a `.csv` extension, or names an existing file).
+    /// A bundled cycle by name (which wins), else a CSV file if `name_or_path` looks like a path
+    /// (has a path separator or a `.csv` extension, or names an existing file), else an error
+    /// suggesting the closest bundled name.
     pub fn load(name_or_path: &str) -> Result<Cycle> {
         let path = Path::new(name_or_path);
+        let bundled = BUNDLED
+            .iter()
+            .any(|c| c.name.eq_ignore_ascii_case(name_or_path.trim()));
         let looks_like_path = name_or_path.contains(std::path::MAIN_SEPARATOR)
             || name_or_path.contains('/')
             || path
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
             || path.is_file();
-        if looks_like_path {
+        if looks_like_path && !bundled {
             Self::from_csv(path)
         } else {
             Self::bundled(name_or_path)

@@ -28,16 +28,15 @@ use crate::cycle::Cycle;
 use crate::fmi::{Fmu, ModelDescription};
 use crate::recording::Recording;
 
-// TEMPORARY until the root build script packages the FMUs into OUT_DIR: empty archives, so
-// that loading the embedded FMUs fails with a clear error instead of the crate not compiling.
 /// powertrain.fmu as built with this binary.
-pub static EMBEDDED_POWERTRAIN_FMU: &[u8] = &[];
+pub static EMBEDDED_POWERTRAIN_FMU: &[u8] =
+    include_bytes!(concat!(env!("OUT_DIR"), "/powertrain.fmu"));
 
 /// driver.fmu as built with this binary.
-pub static EMBEDDED_DRIVER_FMU: &[u8] = &[];
+pub static EMBEDDED_DRIVER_FMU: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/driver.fmu"));
 
 /// The folder the build wrote `powertrain.fmu` and `driver.fmu` to (on the build machine).
-pub const BUILT_FMU_DIR: Option<&str> = option_env!("VEHSIM_FMU_DIR");
+pub const BUILT_FMU_DIR: &str = env!("VEHSIM_FMU_DIR");
 
 /// The default system's connections (from, to).
 pub const CONNECTIONS: [(&str, &str); 7] = [

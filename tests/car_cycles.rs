@@ -1,0 +1,241 @@
+//! The whole car (cycle → driver.fmu → powertrain.fmu → driver) over every bundled cycle,
+//! through the FMUs embedded in the binary and the library API: it follows the trace within the
+//! EPA tolerance, never rolls backwards, stands still at stops, does not hunt gears, closes its
+//! energy balance and drives the cycle's distance; the fuel figure converges with the step.
+
+use rstest::rstest;
+use vehsim::analysis::{GEAR, RunInfo, Summary, VEHICLE_SPEED};
+use vehsim::cosim::Value;
+use vehsim::cosim::car::{self, CarFmus, CarRun, CarSetup, FmuSource};
+use vehsim::cycle::Cycle;
+
+fn fmus() -> CarFmus {
+    CarFmus::load(&FmuSource::default()).expect("the embedded FMUs load")
+}
+
+fn drive(fmus: &CarFmus, cycle: &str, step_s: f64) -> (CarRun, Summary) {
+    let mut setup = CarSetup::new(Cycle::bundled(cycle).unwrap());
+    setup.step_s = step_s;
+    let run = car::run(fmus, &setup).unwrap_or_else(|e| panic!("{cycle}: {e:#}"));
+    let info = RunInfo {
+        step_s,
+        stop_time_s: run.experiment.stop(),
+        steps: run.experiment.steps(),
+        wall_time_s: run.wall_time_s,
+        vehicle: "built-in reference vehicle".into(),
+    };
+    let summary = Summary::new(&run.recording, &setup.cycle, &info).unwrap();
+    (run, summary)
+}
+
+/// The driver's dwell time between shifts, from its model description.
+fn dwell_time_s(fmus: &CarFmus) -> f64 {
+    let v = fmus
+        .driver
+        .description()
+        .variable("tcu.dwellTime")
+        .expect("the driver has tcu.dwellTime");
+    let ours = vehsim::cosim::fmu::variable_of(v);
+    match ours.start {
+        Some(Value::Real(s)) => s,
+        other => panic!("tcu.dwellTime start {other:?}"),
+    }
+}
+
+/// Maximal runs of zero trace speed longer than `min_s`: (first, last) zero sample times.
+fn standstills(cycle: &Cycle, min_s: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, (&t, &v)) in cycle.time_s.iter().zip(&cycle.speed_mps).enumerate() {
+        if v == 0.0 {
+            start.get_or_insert(t);
+        }
+        let ends = v != 0.0 || i + 1 == cycle.time_s.len();
+        if ends && let Some(a) = start.take() {
+            let b = if v == 0.0 { t } else { cycle.time_s[i - 1] };
+            if b - a > min_s {
+                out.push((a, b));
+            }
+        }
+    }
+    out
+}
+
+#[rstest]
+#[case("udds")]
+#[case("hwfet")]
+#[case("ftp75")]
+#[case("us06")]
+#[case("nedc")]
+#[case("wltc3b")]
+#[case("wltc3a")]
+fn the_car_drives_the_cycle(#[case] name: &str) {
+    let fmus = fmus();
+    let (run, s) = drive(&fmus, name, 0.01);
+    let rec = &run.recording;
+    let cycle = Cycle::bundled(name).unwrap();
+    println!(
+        "{name}: {:.4} km/L, {:.3} L/100 km, {:.2} mpg, {:.3} km, {:.1} g, {} gear changes, \
+         {:.2} s outside EPA, rms {:.3} km/h, wall {:.3} s",
+        s.fuel_economy_km_per_l,
+        s.fuel_consumption_l_per_100km,
+        s.fuel_economy_mpg,
+        s.distance_km,
+        s.fuel_mass_g,
+        s.shifts.unwrap_or(0),
+        s.trace.epa_violation_s,
+        s.trace.rms_error_kmh,
+        s.wall_time_s
+    );
+
+    assert_eq!(rec.len() as u64, run.experiment.steps() + 1);
+    assert_eq!(*rec.time.last().unwrap(), cycle.end_s());
+
+    // Every check runs, and all that fail are reported together.
+    let mut problems = Vec::new();
+
+    if s.trace.epa_violation_s != 0.0 {
+        problems.push(format!(
+            "{} s outside the EPA tolerance",
+            s.trace.epa_violation_s
+        ));
+    }
+
+    let speed = rec.require(VEHICLE_SPEED).unwrap();
+    let (i_min, v_min) = extreme(speed, f64::lt);
+    if v_min < -1e-6 {
+        problems.push(format!(
+            "rolls backwards: {v_min} m/s at t = {} s",
+            rec.time[i_min]
+        ));
+    }
+
+    for (a, b) in standstills(&cycle, 2.0) {
+        let during: Vec<usize> = (0..rec.len())
+            .filter(|&i| rec.time[i] >= a + 1.0 && rec.time[i] <= b)
+            .collect();
+        let (k, v_max) = extreme(
+            &during.iter().map(|&i| speed[i]).collect::<Vec<_>>(),
+            f64::gt,
+        );
+        if v_max >= 1e-3 {
+            problems.push(format!(
+                "moves at up to {v_max:.4} m/s (t = {} s) while the trace stands still {a}..{b} s",
+                rec.time[during[k]]
+            ));
+        }
+    }
+
+    let dwell = dwell_time_s(&fmus);
+    let gear = rec.require(GEAR).unwrap();
+    let mut changes: Vec<usize> = (1..gear.len())
+        .filter(|&i| gear[i] != gear[i - 1])
+        .collect();
+    changes.insert(0, 0);
+    for w in changes.windows(2) {
+        let held = rec.time[w[1]] - rec.time[w[0]];
+        if held < dwell - run.experiment.step() - 1e-9 {
+            problems.push(format!(
+                "gear {} held only {held:.2} s from t = {} s (dwell {dwell} s)",
+                gear[w[0]], rec.time[w[0]]
+            ));
+        }
+    }
+
+    let energy = s.energy.as_ref().expect("the energies are recorded");
+    let identities: Vec<&str> = energy.residuals.iter().map(|r| r.name.as_str()).collect();
+    assert_eq!(identities, ["engine", "driveline", "vehicle"]);
+    for r in &energy.residuals {
+        println!(
+            "{name}: {} ({}): residual {:.1} J, {:.2e}",
+            r.name, r.identity, r.residual_j, r.relative
+        );
+        if r.relative.abs() >= 0.005 {
+            problems.push(format!(
+                "{} energy balance off by {:.3} % ({:.1} J)",
+                r.name,
+                r.relative * 100.0,
+                r.residual_j
+            ));
+        }
+    }
+
+    let distance_error = s.distance_km / s.cycle_distance_km - 1.0;
+    if distance_error.abs() >= 0.01 {
+        problems.push(format!(
+            "drove {} km of {} km",
+            s.distance_km, s.cycle_distance_km
+        ));
+    }
+
+    assert!(problems.is_empty(), "{name}:\n  {}", problems.join("\n  "));
+}
+
+/// The index and value of the extreme of `values` under `better` (e.g. `f64::lt` for the
+/// minimum).
+fn extreme(values: &[f64], better: fn(&f64, &f64) -> bool) -> (usize, f64) {
+    let mut best = (0, values.first().copied().unwrap_or(0.0));
+    for (i, v) in values.iter().enumerate() {
+        if better(v, &best.1) {
+            best = (i, *v);
+        }
+    }
+    best
+}
+
+#[test]
+fn halving_the_step_changes_udds_fuel_by_less_than_half_a_percent() {
+    let fmus = fmus();
+    let (_, coarse) = drive(&fmus, "udds", 0.01);
+    let (_, fine) = drive(&fmus, "udds", 0.005);
+    let change = fine.fuel_mass_g / coarse.fuel_mass_g - 1.0;
+    println!(
+        "udds fuel: {:.3} g at 0.01 s, {:.3} g at 0.005 s ({:+.3} %)",
+        coarse.fuel_mass_g,
+        fine.fuel_mass_g,
+        change * 100.0
+    );
+    assert!(change.abs() < 0.005, "{change}");
+}
+
+#[test]
+fn the_default_system_records_what_the_summary_and_plots_need() {
+    let fmus = fmus();
+    let names = fmus.default_record();
+    for needed in car::DEFAULT_RECORD {
+        assert!(names.iter().any(|n| n == needed), "{needed} not recorded");
+    }
+    for needed in [
+        "powertrain.energy.fuel",
+        "powertrain.energy.kinetic",
+        "driver.driver.acceleratorPedal",
+        "driver.driver.brakePedal",
+        "driver.engine.torqueCommand",
+        "driver.transmission.gearCommand",
+        "driver.brake.torqueCommand",
+    ] {
+        assert!(names.iter().any(|n| n == needed), "{needed} not recorded");
+    }
+}
+
+/// A parameter reaches the FMU: a heavier car burns more fuel on the same cycle.
+#[test]
+fn parameters_reach_the_fmus() {
+    let fmus = fmus();
+    let cycle = Cycle::bundled("hwfet").unwrap();
+    let fuel = |mass: Option<&str>| {
+        let mut setup = CarSetup::new(cycle.clone());
+        setup.stop_s = Some(300.0);
+        setup.record = Some(Vec::new());
+        if let Some(m) = mass {
+            setup.parameters = vec![("powertrain.vehicle.mass".into(), m.into())];
+        }
+        let run = car::run(&fmus, &setup).unwrap();
+        assert_eq!(run.recording.names, car::SUMMARY_VARIABLES);
+        let f = run.recording.require("powertrain.engine.fuelMass").unwrap();
+        f[f.len() - 1]
+    };
+    let (reference, heavier) = (fuel(None), fuel(Some("2000")));
+    println!("hwfet 0..300 s: {reference:.2} g, with 2000 kg {heavier:.2} g");
+    assert!(heavier > reference * 1.02, "{reference} → {heavier}");
+}

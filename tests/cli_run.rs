@@ -1,0 +1,361 @@
+//! The `vehsim` binary: `run` writes a consistent result.csv and summary.json, `cycles` and
+//! `info` list what they should, and every bad input is a one-line error with a non-zero exit.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use vehsim::analysis::FUEL_DENSITY_KG_PER_L;
+use vehsim::recording::Recording;
+
+fn vehsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehsim"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("vehsim runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The command fails with exactly one line on stderr, `error: ...`, containing `expected`.
+fn fails_with(args: &[&str], expected: &str) {
+    let out = vehsim(args);
+    let stderr = text(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert_eq!(
+        stderr.lines().count(),
+        1,
+        "{args:?}: not one line:\n{stderr}"
+    );
+    assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+    assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+}
+
+#[test]
+fn run_writes_a_result_and_a_summary_that_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("udds run");
+    let out = vehsim(&["run", "--cycle", "udds", "--out", out_dir.to_str().unwrap()]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}\n{stdout}", text(&out.stderr));
+    assert!(stdout.contains("fuel economy"), "{stdout}");
+    assert!(
+        stdout.contains("14.2054 km/L"),
+        "the seed's figure is shown: {stdout}"
+    );
+
+    let rec = Recording::read_csv(&out_dir.join("result.csv")).unwrap();
+    // 1369 s at 0.01 s: 136 900 steps and the initial row.
+    assert_eq!(rec.len(), 136_901);
+    assert_eq!(rec.time[0], 0.0);
+    assert_eq!(*rec.time.last().unwrap(), 1369.0);
+    let header = std::fs::read_to_string(out_dir.join("result.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    assert!(
+        header.starts_with("time,cycle.speed,powertrain.vehicle.speed,"),
+        "{header}"
+    );
+    for column in [
+        "cycle.speed",
+        "powertrain.vehicle.speed",
+        "powertrain.vehicle.distance",
+        "powertrain.engine.fuelMass",
+        "powertrain.engine.speed",
+        "powertrain.transmission.gear",
+        "powertrain.energy.fuel",
+        "powertrain.energy.kinetic",
+        "driver.driver.acceleratorPedal",
+        "driver.transmission.gearCommand",
+    ] {
+        assert!(rec.column(column).is_some(), "no column {column}: {header}");
+    }
+    // cycle.speed is the bundled trace, linearly interpolated.
+    let trace = vehsim::cycle::Cycle::bundled("udds").unwrap();
+    let cycle_speed = rec.require("cycle.speed").unwrap();
+    for i in (0..rec.len()).step_by(997) {
+        assert_eq!(cycle_speed[i], trace.speed_at(rec.time[i]));
+    }
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    let number = |pointer: &str| {
+        summary
+            .pointer(pointer)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or_else(|| panic!("summary.json has no number at {pointer}"))
+    };
+    assert_eq!(summary["cycle"], "udds");
+    assert_eq!(number("/step_s"), 0.01);
+    assert_eq!(number("/stop_time_s"), 1369.0);
+    let last = |name: &str| *rec.require(name).unwrap().last().unwrap();
+    let distance_km = last("powertrain.vehicle.distance") / 1000.0;
+    let fuel_g = last("powertrain.engine.fuelMass");
+    assert!((number("/distance_km") - distance_km).abs() < 1e-12);
+    assert!((number("/fuel_mass_g") - fuel_g).abs() < 1e-9);
+    let litres = fuel_g / 1000.0 / FUEL_DENSITY_KG_PER_L;
+    assert!((number("/fuel_volume_l") - litres).abs() < 1e-12);
+    assert!((number("/fuel_economy_km_per_l") - distance_km / litres).abs() < 1e-9);
+    assert!((number("/fuel_consumption_l_per_100km") - 100.0 * litres / distance_km).abs() < 1e-9);
+    let mpg = (distance_km / 1.609344) / (litres / 3.785411784);
+    assert!((number("/fuel_economy_mpg") - mpg).abs() < 1e-9);
+    assert_eq!(number("/seed_published_km_per_l"), 14.2054);
+    assert!((number("/cycle_distance_km") - 11.990239).abs() < 1e-6);
+    assert!((distance_km / 11.990239 - 1.0).abs() < 0.01);
+    assert_eq!(number("/trace/epa_violation_s"), 0.0);
+    assert!(number("/trace/max_abs_error_kmh") < 2.0 * 1.609344);
+    let gear = rec.require("powertrain.transmission.gear").unwrap();
+    let changes = gear.windows(2).filter(|w| w[0] != w[1]).count();
+    assert_eq!(number("/shifts"), changes as f64);
+    assert!(changes > 0);
+    assert!(number("/wall_time_s") > 0.0);
+    assert!(summary.pointer("/energy/change_j/fuel").is_some());
+    assert!(summary.pointer("/energy/residuals/0/relative").is_some());
+}
+
+#[test]
+fn the_default_out_dir_is_out_slash_cycle_and_quiet_prints_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_vehsim"))
+        .args(["run", "--cycle", "us06", "--stop", "20", "--quiet"])
+        .args(["--record", "powertrain.engine.speed"])
+        .current_dir(dir.path())
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(text(&out.stdout), "");
+    let rec = Recording::read_csv(&dir.path().join("out/us06/result.csv")).unwrap();
+    assert_eq!(rec.len(), 2001);
+    assert_eq!(
+        rec.names,
+        [
+            "cycle.speed",
+            "powertrain.vehicle.speed",
+            "powertrain.vehicle.distance",
+            "powertrain.engine.fuelMass",
+            "powertrain.engine.speed"
+        ]
+    );
+    assert!(dir.path().join("out/us06/summary.json").is_file());
+}
+
+#[test]
+fn a_users_cycle_file_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("hill.csv");
+    std::fs::write(
+        &csv,
+        "time_s,speed_mps,grade\n0,0,0\n5,0,0\n15,10,0.02\n40,10,0.02\n50,0,0\n55,0,0\n",
+    )
+    .unwrap();
+    let out_dir = dir.path().join("o");
+    let out = vehsim(&[
+        "run",
+        "--cycle",
+        csv.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--output-interval",
+        "0.5",
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let rec = Recording::read_csv(&out_dir.join("result.csv")).unwrap();
+    assert_eq!(rec.len(), 111);
+    assert_eq!(rec.time[1], 0.5);
+    let grade = rec.require("cycle.grade").unwrap();
+    // Linear between the samples: 0.01 halfway up the ramp at 10 s, 0.02 on the hill at 20 s.
+    assert!((grade[20] - 0.01).abs() < 1e-15, "{}", grade[20]);
+    assert_eq!(grade[40], 0.02);
+    let summary = std::fs::read_to_string(out_dir.join("summary.json")).unwrap();
+    assert!(summary.contains("\"cycle\": \"hill\""), "{summary}");
+}
+
+#[test]
+fn cycles_lists_the_bundled_cycles() {
+    let out = vehsim(&["cycles"]);
+    assert!(out.status.success());
+    let stdout = text(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 8, "{stdout}");
+    let names: Vec<&str> = lines[1..]
+        .iter()
+        .map(|l| l.split_whitespace().next().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        ["udds", "hwfet", "ftp75", "us06", "nedc", "wltc3b", "wltc3a"]
+    );
+    let hwfet: Vec<&str> = lines[2].split_whitespace().collect();
+    assert_eq!(&hwfet[..5], ["hwfet", "765", "16.507", "96.40", "77.68"]);
+}
+
+fn check_info(stdout: &str) {
+    assert!(stdout.contains("modelIdentifier powertrain"), "{stdout}");
+    assert!(stdout.contains("GUID                {"), "{stdout}");
+    let row = |name: &str| {
+        stdout
+            .lines()
+            .find(|l| l.split_whitespace().nth(1) == Some(name))
+            .unwrap_or_else(|| panic!("no row for {name}:\n{stdout}"))
+            .split_whitespace()
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        row("time")[..5],
+        ["0", "time", "independent", "continuous", "Real"]
+    );
+    assert_eq!(
+        row("vehicle.speed")[2..6],
+        ["output", "continuous", "Real", "m/s"]
+    );
+    assert_eq!(
+        row("transmission.gearCommand")[2..5],
+        ["input", "discrete", "Integer"]
+    );
+    assert_eq!(
+        row("vehicle.mass")[2..7],
+        ["parameter", "fixed", "Real", "kg", "1500"]
+    );
+}
+
+#[test]
+fn info_lists_the_variables_of_the_embedded_and_of_a_file_fmu() {
+    let out = vehsim(&["info", "powertrain"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    check_info(&text(&out.stdout));
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("powertrain.fmu");
+    std::fs::write(&path, vehsim::cosim::car::EMBEDDED_POWERTRAIN_FMU).unwrap();
+    let out = vehsim(&["info", path.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    check_info(&text(&out.stdout));
+
+    fails_with(
+        &["info", "nothing-here.fmu"],
+        "no FMU at `nothing-here.fmu`",
+    );
+}
+
+#[test]
+fn bad_input_is_a_one_line_error() {
+    fails_with(
+        &["run", "--cycle", "udd"],
+        "unknown cycle `udd` (did you mean `udds`?)",
+    );
+    fails_with(&["run"], "no --cycle given");
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--param",
+            "powertrain.vehicle.mass",
+        ],
+        "bad parameter `powertrain.vehicle.mass`: expected component.variable=value",
+    );
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--param",
+            "powertrain.vehicle.mas=1600",
+        ],
+        "unknown variable `powertrain.vehicle.mas` (did you mean `powertrain.vehicle.mass`?)",
+    );
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--param",
+            "powertrian.vehicle.mass=1600",
+        ],
+        "unknown component `powertrian`",
+    );
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--param",
+            "powertrain.vehicle.mass=heavy",
+        ],
+        "bad value for `powertrain.vehicle.mass` (Real): `heavy` is not a number",
+    );
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--param",
+            "powertrain.vehicle.speed=3",
+        ],
+        "cannot set `powertrain.vehicle.speed`",
+    );
+    fails_with(
+        &["run", "--cycle", "udds", "--step", "-0.01"],
+        "the step must be a positive",
+    );
+    fails_with(
+        &["run", "--cycle", "udds", "--step", "0"],
+        "the step must be a positive",
+    );
+    fails_with(
+        &["run", "--cycle", "udds", "--stop", "10.005"],
+        "not a whole number of 0.01 s steps",
+    );
+    fails_with(
+        &[
+            "run",
+            "--cycle",
+            "udds",
+            "--record",
+            "powertrain.engine.sped",
+        ],
+        "did you mean `powertrain.engine.speed`?",
+    );
+    fails_with(
+        &["run", "--cycle", "udds", "--fmu-dir", "no-such-fmu-dir"],
+        "cannot load FMU",
+    );
+    fails_with(
+        &["run", "--cycle", "udds", "--vehicle", "no-such-car.toml"],
+        "vehicle file no-such-car.toml",
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, content: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, content).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    let nan = write("nan.csv", "time_s,speed_mps\n0,0\n1,NaN\n2,0\n");
+    fails_with(&["run", "--cycle", &nan], "nan.csv:3: speed_mps is NaN");
+    let backwards = write("back.csv", "time_s,speed_mps\n0,0\n2,1\n1,0\n");
+    fails_with(
+        &["run", "--cycle", &backwards],
+        "back.csv:4: time 1 s is not after the previous row's 2 s",
+    );
+    let missing = Path::new("missing.csv");
+    assert!(!missing.exists());
+    fails_with(
+        &["run", "--cycle", "missing.csv"],
+        "cannot read cycle file missing.csv",
+    );
+    // A clap usage error is one line too.
+    let out = vehsim(&["run", "--step", "abc"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        text(&out.stderr).lines().count(),
+        1,
+        "{}",
+        text(&out.stderr)
+    );
+}
