@@ -160,15 +160,26 @@ impl Plant {
     /// Time derivative of the state, and the signals at that state.
     #[inline]
     pub fn rates(&self, x: &State, u: &Inputs) -> (State, Signals) {
+        self.rates_moving(x, u, motion_of(x))
+    }
+
+    /// [`Plant::rates`] with the friction acting against `motion` (see
+    /// [`Wheel::forces_moving`]).
+    #[inline]
+    fn rates_moving(&self, x: &State, u: &Inputs, motion: f64) -> (State, Signals) {
         let engine_speed = x[state::ENGINE_SPEED];
         let speed = x[state::VEHICLE_SPEED];
         let engine = self
             .engine
             .operate(engine_speed, u.engine_torque_command_nm);
         let d = self.driveline(engine_speed, speed, u.gear);
-        let forces =
-            self.wheel
-                .forces(speed, d.wheel_torque_nm, u.brake_torque_command_nm, &u.road);
+        let forces = self.wheel.forces_moving(
+            speed,
+            motion,
+            d.wheel_torque_nm,
+            u.brake_torque_command_nm,
+            &u.road,
+        );
         let acceleration = forces.net_force_n / self.body.mass_kg;
         let engine_power = engine.torque_nm * engine_speed;
         let pump_power = d.pump_torque_nm * engine_speed;
@@ -212,17 +223,14 @@ impl Plant {
         (dx, signals)
     }
 
-    #[inline]
-    fn derivative(&self, x: &State, u: &Inputs) -> State {
-        self.rates(x, u).0
-    }
-
-    /// One Bogacki-Shampine (ode3) step of length `h`: three stages, third order.
+    /// One Bogacki-Shampine (ode3) step of length `h`: three stages, third order. The friction
+    /// direction is the motion at the start of the step for all three stages.
     #[inline]
     fn ode3_step(&self, x: &State, u: &Inputs, h: f64) -> State {
-        let k1 = self.derivative(x, u);
-        let k2 = self.derivative(&(x + k1 * (0.5 * h)), u);
-        let k3 = self.derivative(&(x + k2 * (0.75 * h)), u);
+        let motion = motion_of(x);
+        let k1 = self.rates_moving(x, u, motion).0;
+        let k2 = self.rates_moving(&(x + k1 * (0.5 * h)), u, motion).0;
+        let k3 = self.rates_moving(&(x + k2 * (0.75 * h)), u, motion).0;
         x + (k1 * (2.0 / 9.0) + k2 * (1.0 / 3.0) + k3 * (4.0 / 9.0)) * h
     }
 
@@ -298,6 +306,13 @@ impl Plant {
         }
         x
     }
+}
+
+/// The sign of the vehicle speed, 0 at exact standstill.
+#[inline]
+fn motion_of(x: &State) -> f64 {
+    let v = x[state::VEHICLE_SPEED];
+    if v == 0.0 { 0.0 } else { v.signum() }
 }
 
 /// ode3's amplification of a decaying mode, `1 + z + z^2/2 + z^3/6` with `z = -h lambda`,

@@ -144,6 +144,37 @@ fn braking_to_a_stop_never_goes_backwards_and_books_the_kinetic_energy() {
     );
 }
 
+/// A car creeping on the converter while braked must come to rest and stay there: with the
+/// friction direction taken from each stage's own speed, an ode3 stage at a slightly negative
+/// speed saw the brakes push forward and the car never settled.
+#[rstest::rstest]
+#[case(2575.0)]
+#[case(5150.0)]
+fn a_creeping_car_on_the_brakes_comes_to_rest(#[case] brake_nm: f64) {
+    let mut sim = Sim::new(|s| {
+        s.set(vr::INITIAL_SPEED, 0.0449);
+        s.set_gear(1);
+        s.set(vr::ENGINE_TORQUE_COMMAND, 46.2);
+        s.set(vr::BRAKE_TORQUE_COMMAND, brake_nm);
+    });
+    while sim.time < 1.0 {
+        sim.step();
+        assert!(sim.get(vr::VEHICLE_SPEED) >= 0.0);
+    }
+    let distance_at_rest = sim.get(vr::VEHICLE_DISTANCE);
+    while sim.time < 5.0 {
+        sim.step();
+        assert_eq!(
+            sim.get(vr::VEHICLE_SPEED),
+            0.0,
+            "moving at t = {}",
+            sim.time
+        );
+        assert_eq!(sim.get(vr::VEHICLE_ACCELERATION), 0.0);
+    }
+    assert_eq!(sim.get(vr::VEHICLE_DISTANCE), distance_at_rest);
+}
+
 #[test]
 fn full_torque_launch_in_first_gear() {
     let mut sim = Sim::new(|s| {

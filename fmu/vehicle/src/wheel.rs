@@ -77,14 +77,42 @@ impl Wheel {
         brake_torque_command_nm: f64,
         road: &RoadConditions,
     ) -> WheelForces {
+        let motion = if speed_m_s == 0.0 {
+            0.0
+        } else {
+            speed_m_s.signum()
+        };
+        self.forces_moving(
+            speed_m_s,
+            motion,
+            drive_torque_nm,
+            brake_torque_command_nm,
+            road,
+        )
+    }
+
+    /// [`Wheel::forces`] with the direction the friction acts against given by the caller:
+    /// `motion` is the sign of the speed at the start of an integration step (0 at standstill).
+    /// An explicit integrator keeps it for all the stages of a step, so that a stage which
+    /// overshoots zero speed does not see the brakes push the car forward again: the step then
+    /// crosses zero, and the integrator stops it there.
+    #[inline]
+    pub fn forces_moving(
+        &self,
+        speed_m_s: f64,
+        motion: f64,
+        drive_torque_nm: f64,
+        brake_torque_command_nm: f64,
+        road: &RoadConditions,
+    ) -> WheelForces {
         let grip = self.tire_road_friction * road.normal_force_n;
         let drive = drive_torque_nm / self.radius_m;
         let tractive = drive.clamp(-grip, grip);
         let aero = -road.aero_force_n(speed_m_s);
         let grade = -road.grade_force_n;
         let push = tractive + aero + grade;
-        let direction = if speed_m_s != 0.0 {
-            speed_m_s.signum()
+        let direction = if motion != 0.0 {
+            motion
         } else if push != 0.0 {
             push.signum()
         } else {
@@ -93,7 +121,9 @@ impl Wheel {
         let brake_capacity = (self.brake_torque_nm(brake_torque_command_nm) / self.radius_m)
             .min(grip + direction * tractive)
             .max(0.0);
-        let held = speed_m_s == 0.0 && push.abs() <= brake_capacity + road.rolling_force_n;
+        let held = motion == 0.0
+            && speed_m_s == 0.0
+            && push.abs() <= brake_capacity + road.rolling_force_n;
         let (brake, rolling) = if held {
             let rolling = -push.clamp(-road.rolling_force_n, road.rolling_force_n);
             (-(push + rolling), rolling)
