@@ -359,3 +359,48 @@ fn bad_input_is_a_one_line_error() {
         text(&out.stderr)
     );
 }
+
+/// `--vehicle` gives the file to both FMUs: the reference vehicle's own file reproduces the
+/// built-in car exactly, and a heavier copy of it burns more fuel.
+#[test]
+fn a_vehicle_file_reaches_both_fmus() {
+    let reference =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fmu/vehicle/data/reference_vehicle.toml");
+    let toml = std::fs::read_to_string(&reference).unwrap();
+    assert!(toml.contains("mass_kg = 1500.0"));
+    let dir = tempfile::tempdir().unwrap();
+    let heavy = dir.path().join("heavy.toml");
+    std::fs::write(&heavy, toml.replace("mass_kg = 1500.0", "mass_kg = 1900.0")).unwrap();
+    let fuel = |vehicle: Option<&Path>, name: &str| {
+        let out_dir = dir.path().join(name);
+        let mut args = vec![
+            "run",
+            "--cycle",
+            "udds",
+            "--stop",
+            "200",
+            "--quiet",
+            "--no-plots",
+        ];
+        args.extend(["--out", out_dir.to_str().unwrap()]);
+        if let Some(v) = vehicle {
+            args.extend(["--vehicle", v.to_str().unwrap()]);
+        }
+        let out = vehsim(&args);
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+                .unwrap();
+        (
+            summary["fuel_mass_g"].as_f64().unwrap(),
+            summary["vehicle"].clone(),
+        )
+    };
+    let (built_in, label) = fuel(None, "built-in");
+    assert_eq!(label, "built-in reference vehicle");
+    let (from_file, label) = fuel(Some(&reference), "file");
+    assert!(label.as_str().unwrap().ends_with("reference_vehicle.toml"));
+    assert_eq!(from_file, built_in);
+    let (heavier, _) = fuel(Some(&heavy), "heavy");
+    assert!(heavier > built_in * 1.03, "{built_in} g → {heavier} g");
+}
