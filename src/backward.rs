@@ -224,6 +224,31 @@ pub fn compute(cycle: &Cycle, body: &BodyData) -> Result<Backward> {
     Ok(Backward { result, steps })
 }
 
+/// The part of `cycle` up to `stop_s` (a run stopped early), its last sample interpolated at
+/// `stop_s`; the whole cycle when `stop_s` is at or past its end.
+pub fn until(cycle: &Cycle, stop_s: f64) -> Result<Cycle> {
+    if stop_s.is_nan() || stop_s <= cycle.start_s() {
+        bail!(
+            "cycle `{}`: stop time {stop_s} s is not after its start {} s",
+            cycle.name,
+            cycle.start_s()
+        );
+    }
+    if stop_s >= cycle.end_s() {
+        return Ok(cycle.clone());
+    }
+    let kept = cycle.time_s.partition_point(|&t| t < stop_s);
+    let mut time_s = cycle.time_s[..kept].to_vec();
+    let mut speed_mps = cycle.speed_mps[..kept].to_vec();
+    let mut grade = cycle.grade.as_ref().map(|g| g[..kept].to_vec());
+    time_s.push(stop_s);
+    speed_mps.push(cycle.speed_at(stop_s));
+    if let Some(g) = &mut grade {
+        g.push(cycle.grade_at(stop_s));
+    }
+    Cycle::new(cycle.name.clone(), time_s, speed_mps, grade)
+}
+
 /// The powertrain FMU's body parameters, as `--param powertrain.<name>=value` sets them.
 pub const BODY_PARAMETERS: [&str; 6] = [
     "vehicle.mass",

@@ -300,7 +300,12 @@ fn write_run_results(
         }
         written.extend(figures.written.iter().map(|f| f.name.clone() + ".svg/.png"));
     }
-    let model = backward::compute(&setup.cycle, &vehicle.body)?;
+    // The part of the cycle the run drove.
+    let driven = match setup.stop_s {
+        Some(stop) => backward::until(&setup.cycle, stop)?,
+        None => setup.cycle.clone(),
+    };
+    let model = backward::compute(&driven, &vehicle.body)?;
     let files = backward::write_outputs(&model, out, !args.no_plots)?;
     written.push(file_name(&files.json));
     written.push(file_name(&files.csv));

@@ -351,3 +351,20 @@ fn run_parameters_change_the_body() {
     assert_eq!(b.mass_kg, 1.0);
     assert_eq!(b.gravity_m_per_s2, 1.0);
 }
+
+#[test]
+fn a_cycle_cut_at_a_stop_time() {
+    let c = cycle("ramp", &[0.0, 2.0, 4.0, 6.0]);
+    let cut = backward::until(&c, 1.5).unwrap();
+    assert_eq!(cut.time_s, [0.0, 1.0, 1.5]);
+    assert_eq!(cut.speed_mps, [0.0, 2.0, 3.0]);
+    let cut = backward::until(&c, 2.0).unwrap();
+    assert_eq!(cut.time_s, [0.0, 1.0, 2.0]);
+    assert_eq!(backward::until(&c, 9.0).unwrap(), c);
+    assert!(backward::until(&c, 0.0).is_err());
+    // Half the ramp: ½ M v² at 3 m/s.
+    let r = backward::compute(&backward::until(&c, 1.5).unwrap(), &body())
+        .unwrap()
+        .result;
+    assert!(close(r.net.inertial_j, 0.5 * M * 9.0, 1e-12));
+}

@@ -14,6 +14,8 @@ pub struct Series {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     pub color: RGBColor,
+    /// Line width, pixels.
+    pub width: u32,
 }
 
 impl Series {
@@ -23,7 +25,15 @@ impl Series {
             x,
             y,
             color,
+            width: LINE_WIDTH,
         }
+    }
+
+    /// A wide line to draw first, as a reference the other lines are read against (a target
+    /// speed under the actual one). Only for smooth data: see [`LINE_WIDTH`].
+    pub fn reference(mut self) -> Self {
+        self.width = 4;
+        self
     }
 }
 
@@ -64,6 +74,11 @@ pub struct StackedFigure {
 /// Most points a line keeps when drawn: far more than a 1200 px wide panel can show, few
 /// enough to keep an SVG of a 0.01 s recording small.
 const MAX_POINTS_PER_SERIES: usize = 4000;
+
+/// Line width in pixels. Wider polylines are drawn by plotters' bitmap backend with miter
+/// joins that shoot far out of the chart at sharp reversals (a pedal tap, a gear change), which
+/// a recording at 0.01 s is full of; one-pixel lines are drawn exactly.
+pub const LINE_WIDTH: u32 = 1;
 
 /// Height of the area under the bottom panel that holds the x tick labels and title.
 const X_LABEL_AREA: u32 = 70;
@@ -117,7 +132,7 @@ impl StackedFigure {
                 let color = s.color;
                 let points = decimate(&s.x, &s.y, MAX_POINTS_PER_SERIES);
                 chart
-                    .draw_series(LineSeries::new(points, color.stroke_width(2)))
+                    .draw_series(LineSeries::new(points, color.stroke_width(s.width)))
                     .map_err(plot_error)?
                     .label(s.label.clone())
                     .legend(move |(x, y)| {

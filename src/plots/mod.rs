@@ -229,7 +229,11 @@ fn driver_figure(rec: &Recording, vehicle: &VehicleData) -> (StackedFigure, Vec<
         Columns::panel(
             "Speed [km/h]",
             vec![
-                c.series("Desired (cycle)", "cycle.speed", M_PER_S_TO_KM_PER_H, 6),
+                c.series("Desired (cycle)", "cycle.speed", M_PER_S_TO_KM_PER_H, 6)
+                    .map(|s| Series {
+                        color: RGBColor(175, 175, 175),
+                        ..s.reference()
+                    }),
                 c.series("Actual", "powertrain.vehicle.speed", M_PER_S_TO_KM_PER_H, 0),
             ],
         ),
