@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="driver"
-  guid="{657e11e7-71ee-e3e6-295d-11cb88aa65ee}"
+  guid="{3c748456-f081-f8f7-2e82-91da8542e026}"
   description="Driver and controllers of a conventional car: PI driver on the speed error with anti-windup and feed-forward, engine control with idle governor, shift schedule with hysteresis and dwell time, brake control"
   version="0.1.0"
   generationTool="vehsim"
@@ -145,23 +145,27 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- 21 -->
-    <ScalarVariable name="ecu.idleSpeed" valueReference="20" description="Idle speed the governor holds; unless set, the vehicle file&apos;s engine.idle_speed_rpm" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="83.7758040957278"/>
+    <ScalarVariable name="tcu.shiftSpeedScale" valueReference="20" description="Factor on every vehicle speed of the shift schedule, up and down curves alike (1: the vehicle data&apos;s schedule; below 1 an economy schedule: earlier upshifts, later downshifts, lower engine speeds; changes fuel economy)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
     <!-- 22 -->
-    <ScalarVariable name="ecu.governorKp" valueReference="21" description="Idle governor proportional gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/(rad/s)" min="0.0" start="2.0"/>
+    <ScalarVariable name="ecu.idleSpeed" valueReference="21" description="Idle speed the governor holds; unless set, the vehicle file&apos;s engine.idle_speed_rpm" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="83.7758040957278"/>
     </ScalarVariable>
     <!-- 23 -->
-    <ScalarVariable name="ecu.governorKi" valueReference="22" description="Idle governor integral gain" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" min="0.0" start="20.0"/>
+    <ScalarVariable name="ecu.governorKp" valueReference="22" description="Idle governor proportional gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/(rad/s)" min="0.0" start="2.0"/>
     </ScalarVariable>
     <!-- 24 -->
-    <ScalarVariable name="brake.maxTorque" valueReference="23" description="Service-brake torque at full pedal, all wheels; unless set, the vehicle file&apos;s wheel.max_brake_torque_nm" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0.0" start="5150.0"/>
+    <ScalarVariable name="ecu.governorKi" valueReference="23" description="Idle governor integral gain" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="20.0"/>
     </ScalarVariable>
     <!-- 25 -->
-    <ScalarVariable name="vehicle.file" valueReference="24" description="Vehicle data file (TOML or JSON, the powertrain&apos;s format) for the full-load and closed-throttle curves, idle speed, gear ratios, shift schedule and brakes; empty: the built-in reference vehicle" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="brake.maxTorque" valueReference="24" description="Service-brake torque at full pedal, all wheels; unless set, the vehicle file&apos;s wheel.max_brake_torque_nm" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="5150.0"/>
+    </ScalarVariable>
+    <!-- 26 -->
+    <ScalarVariable name="vehicle.file" valueReference="25" description="Vehicle data file (TOML or JSON, the powertrain&apos;s format) for the full-load and closed-throttle curves, idle speed, gear ratios, shift schedule and brakes; empty: the built-in reference vehicle" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
   </ModelVariables>

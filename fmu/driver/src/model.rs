@@ -124,6 +124,7 @@ impl Controllers {
             dwell_time: real(store, vr::DWELL_TIME),
             shift_delay: real(store, vr::SHIFT_DELAY),
             neutral_at_standstill: store.boolean[vr::NEUTRAL_AT_STANDSTILL as usize],
+            shift_speed_scale: real(store, vr::SHIFT_SPEED_SCALE),
         };
         tcu.check()?;
         let idle_speed = vehicle_parameter(
@@ -345,6 +346,28 @@ mod tests {
             .unwrap();
         assert_eq!(s.integer[vr::GEAR_COMMAND as usize], 1);
         assert!(real(&s, vr::ACCELERATOR_PEDAL) > 0.0);
+    }
+
+    #[test]
+    fn shift_speed_scale_reaches_the_schedule_and_is_checked() {
+        let mut s = store();
+        set_real(&mut s, vr::SHIFT_SPEED_SCALE, 0.8);
+        let driver = initialized(&mut s);
+        let schedule = driver.controllers().unwrap().tcu.schedule();
+        assert_eq!(schedule.speed_scale(), 0.8);
+        // 1 → 2 at 10 % pedal: 8 mph instead of 10 mph.
+        assert_relative_eq!(
+            schedule.upshift_speed(1, 0.1).unwrap(),
+            8.0 * vehicle::units::M_PER_S_PER_MPH,
+            epsilon = 1e-12
+        );
+        let mut s = store();
+        set_real(&mut s, vr::SHIFT_SPEED_SCALE, 0.0);
+        let mut driver = Driver::instantiate(None).unwrap();
+        let error = driver
+            .initialize(&mut s, 0.0, &Messages::default())
+            .unwrap_err();
+        assert!(error.contains("tcu.shiftSpeedScale"), "{error}");
     }
 
     #[test]

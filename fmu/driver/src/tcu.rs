@@ -2,7 +2,9 @@
 //!
 //! The schedule gives, for each gear, the vehicle speed above which to leave it upwards and
 //! below which to leave it downwards, both against the accelerator pedal; the gap between a
-//! gear's up curve and the next gear's down curve is the hysteresis. On top of the schedule:
+//! gear's up curve and the next gear's down curve is the hysteresis. `shift_speed_scale`
+//! multiplies all its speeds (1: the data's schedule; below 1 an economy schedule). On top of
+//! the schedule:
 //!
 //! - a shift is made only once its condition has held for `shift_delay` without a break, and
 //!   only after the current gear has been engaged for `dwell_time`;
@@ -48,6 +50,8 @@ pub struct ShiftSchedule {
     gear_ratios: Vec<f64>,
     /// The engine's torque limits, to predict the pedal after a shift.
     engine: Engine,
+    /// Every threshold speed of the data is multiplied by this (1: the schedule as given).
+    speed_scale: f64,
 }
 
 impl ShiftSchedule {
@@ -123,7 +127,23 @@ impl ShiftSchedule {
             down,
             gear_ratios: gear_ratios.to_vec(),
             engine,
+            speed_scale: 1.0,
         })
+    }
+
+    /// The schedule with every threshold speed (up and down curves, so the hysteresis keeps
+    /// its proportion) at `scale` times the data's: below 1 the gears go up earlier and come
+    /// down later, the engine turning slower for the same road speed (an economy schedule);
+    /// above 1, a sportier one. The gap between each up curve and the next gear's down curve
+    /// stays positive for any scale > 0, so the data's check still holds.
+    pub fn with_speed_scale(mut self, scale: f64) -> Self {
+        self.speed_scale = scale;
+        self
+    }
+
+    /// The factor on the data's threshold speeds.
+    pub fn speed_scale(&self) -> f64 {
+        self.speed_scale
     }
 
     /// Number of forward gears.
@@ -134,13 +154,15 @@ impl ShiftSchedule {
     /// Speed above which `gear` shifts up at `pedal`, m/s; `None` in the top gear.
     pub fn upshift_speed(&self, gear: i32, pedal: f64) -> Option<f64> {
         let index = usize::try_from(gear - 1).ok()?;
-        self.up.get(index).map(|t| t.eval(pedal))
+        self.up.get(index).map(|t| t.eval(pedal) * self.speed_scale)
     }
 
     /// Speed below which `gear` shifts down at `pedal`, m/s; `None` in 1st.
     pub fn downshift_speed(&self, gear: i32, pedal: f64) -> Option<f64> {
         let index = usize::try_from(gear - 2).ok()?;
-        self.down.get(index).map(|t| t.eval(pedal))
+        self.down
+            .get(index)
+            .map(|t| t.eval(pedal) * self.speed_scale)
     }
 
     fn ratio(&self, gear: i32) -> Option<f64> {
@@ -183,6 +205,10 @@ pub struct TcuParameters {
     pub shift_delay: f64,
     /// Select neutral while held at standstill on the brakes.
     pub neutral_at_standstill: bool,
+    /// Factor on every threshold speed of the shift schedule (1: the vehicle data's schedule;
+    /// below 1 an economy schedule that shifts up earlier). See
+    /// [`ShiftSchedule::with_speed_scale`].
+    pub shift_speed_scale: f64,
 }
 
 impl TcuParameters {
@@ -190,6 +216,7 @@ impl TcuParameters {
         dwell_time: 2.0,
         shift_delay: 0.2,
         neutral_at_standstill: false,
+        shift_speed_scale: 1.0,
     };
 
     pub fn check(&self) -> Result<(), String> {
@@ -200,6 +227,12 @@ impl TcuParameters {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(format!("{name} = {value}: must be finite and >= 0"));
             }
+        }
+        let scale = self.shift_speed_scale;
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(format!(
+                "tcu.shiftSpeedScale = {scale}: must be finite and > 0"
+            ));
         }
         Ok(())
     }
@@ -235,7 +268,8 @@ pub struct Tcu {
 }
 
 impl Tcu {
-    /// A TCU with the car at rest in 1st (or neutral if held and so configured).
+    /// A TCU with the car at rest in 1st (or neutral if held and so configured); the schedule's
+    /// speeds are scaled by `params.shift_speed_scale`.
     pub fn new(params: TcuParameters, schedule: ShiftSchedule, standstill_hold: bool) -> Self {
         let gear = if standstill_hold && params.neutral_at_standstill {
             0
@@ -244,7 +278,7 @@ impl Tcu {
         };
         Tcu {
             params,
-            schedule,
+            schedule: schedule.with_speed_scale(params.shift_speed_scale),
             gear,
             time_in_gear: 0.0,
             pending_gear: gear,
@@ -400,6 +434,7 @@ mod tests {
             dwell_time: 0.0,
             shift_delay: 0.0,
             neutral_at_standstill: false,
+            ..TcuParameters::DEFAULT
         }
     }
 
@@ -483,6 +518,75 @@ mod tests {
     }
 
     #[test]
+    fn speed_scale_moves_every_threshold_by_the_factor() {
+        let scaled = schedule().with_speed_scale(0.8);
+        let reference = schedule();
+        assert_eq!(reference.speed_scale(), 1.0);
+        for gear in 1..=4 {
+            for pedal in [0.0, 0.1, 0.3, 0.45, 0.7, 1.0] {
+                let pairs = [
+                    (
+                        scaled.upshift_speed(gear, pedal),
+                        reference.upshift_speed(gear, pedal),
+                    ),
+                    (
+                        scaled.downshift_speed(gear, pedal),
+                        reference.downshift_speed(gear, pedal),
+                    ),
+                ];
+                for (s, r) in pairs {
+                    assert_eq!(s.is_some(), r.is_some());
+                    if let (Some(s), Some(r)) = (s, r) {
+                        assert_relative_eq!(s, 0.8 * r, epsilon = 1e-12);
+                    }
+                }
+            }
+        }
+        // 1 → 2 at 10 % pedal: 8 mph instead of 10 mph.
+        assert_relative_eq!(
+            scaled.upshift_speed(1, 0.1).unwrap(),
+            8.0 * M_PER_S_PER_MPH,
+            epsilon = 1e-12
+        );
+    }
+
+    #[test]
+    fn economy_schedule_upshifts_earlier_at_lower_engine_speed() {
+        // A light-pedal sweep 0 → 60 mph: with the speeds scaled by 0.8 every upshift comes at
+        // 80 % of the reference speed (8, 24, 40 mph against 10, 30, 50 mph), so the engine
+        // turns 20 % slower at each shift.
+        let sweep = |scale: f64| {
+            let params = TcuParameters {
+                shift_speed_scale: scale,
+                ..immediate()
+            };
+            let mut t = Tcu::new(params, schedule(), false);
+            let mut shifts = Vec::new();
+            for n in 0..=6000 {
+                let mph = f64::from(n) * 0.01;
+                let before = t.gear();
+                let engine_speed = at(&t, mph, 0.1).engine_speed;
+                if step(&mut t, mph, 0.1) != before {
+                    shifts.push((mph, engine_speed));
+                }
+            }
+            shifts
+        };
+        let reference = sweep(1.0);
+        let economy = sweep(0.8);
+        assert_eq!(reference.len(), 3);
+        assert_eq!(economy.len(), 3);
+        for ((mph_ref, rpm_ref), (mph_eco, rpm_eco)) in reference.iter().zip(&economy) {
+            assert!(
+                (mph_eco / mph_ref - 0.8).abs() < 0.01,
+                "{mph_eco} mph vs {mph_ref} mph"
+            );
+            assert!((rpm_eco / rpm_ref - 0.8).abs() < 0.01);
+        }
+        assert_relative_eq!(economy[0].0, 8.01, epsilon = 1e-9);
+    }
+
+    #[test]
     fn upshift_waits_while_the_next_gear_would_kick_down_again() {
         // 1→2 is scheduled at 23 mph for 50 % pedal, but 2nd would need about 95 % pedal for
         // the same wheel torque, and at that pedal 2nd is left below 30 mph: the upshift waits
@@ -551,6 +655,7 @@ mod tests {
             dwell_time: 0.0,
             shift_delay: 0.5,
             neutral_at_standstill: false,
+            ..TcuParameters::DEFAULT
         };
         let mut t = tcu(params);
         // 0.4 s above the 1→2 point, one sample below, then above again: the count restarts.
@@ -569,6 +674,7 @@ mod tests {
             dwell_time: 4.0,
             shift_delay: 0.0,
             neutral_at_standstill: false,
+            ..TcuParameters::DEFAULT
         };
         let mut t = tcu(params);
         let mut shifts = Vec::new();
@@ -772,6 +878,13 @@ mod tests {
             ..TcuParameters::DEFAULT
         };
         assert!(bad.check().unwrap_err().contains("tcu.dwellTime"));
+        for scale in [0.0, -0.5, f64::NAN, f64::INFINITY] {
+            let bad = TcuParameters {
+                shift_speed_scale: scale,
+                ..TcuParameters::DEFAULT
+            };
+            assert!(bad.check().unwrap_err().contains("tcu.shiftSpeedScale"));
+        }
         assert_eq!(TcuParameters::DEFAULT.check(), Ok(()));
     }
 }

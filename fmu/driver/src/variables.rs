@@ -37,13 +37,14 @@ pub mod vr {
     pub const DWELL_TIME: u32 = 17;
     pub const SHIFT_DELAY: u32 = 18;
     pub const NEUTRAL_AT_STANDSTILL: u32 = 19;
-    pub const IDLE_SPEED: u32 = 20;
-    pub const GOVERNOR_KP: u32 = 21;
-    pub const GOVERNOR_KI: u32 = 22;
-    pub const BRAKE_MAX_TORQUE: u32 = 23;
-    pub const VEHICLE_FILE: u32 = 24;
+    pub const SHIFT_SPEED_SCALE: u32 = 20;
+    pub const IDLE_SPEED: u32 = 21;
+    pub const GOVERNOR_KP: u32 = 22;
+    pub const GOVERNOR_KI: u32 = 23;
+    pub const BRAKE_MAX_TORQUE: u32 = 24;
+    pub const VEHICLE_FILE: u32 = 25;
     /// Number of variables.
-    pub const COUNT: usize = 25;
+    pub const COUNT: usize = 26;
 }
 
 /// The reference vehicle's idle speed (800 rpm), the start value of `ecu.idleSpeed`; a test
@@ -358,6 +359,15 @@ pub static VARIABLES: [Variable; vr::COUNT] = [
             "Select neutral while held at standstill on the brakes (saves the converter's idle load; changes fuel economy)",
         )
     },
+    parameter(
+        "tcu.shiftSpeedScale",
+        vr::SHIFT_SPEED_SCALE,
+        "1",
+        TCU.shift_speed_scale,
+        Some(0.0),
+        None,
+        "Factor on every vehicle speed of the shift schedule, up and down curves alike (1: the vehicle data's schedule; below 1 an economy schedule: earlier upshifts, later downshifts, lower engine speeds; changes fuel economy)",
+    ),
     Variable {
         display_unit: Some("rpm"),
         ..parameter(
@@ -497,6 +507,8 @@ mod tests {
             start(vr::NEUTRAL_AT_STANDSTILL),
             Some(Start::Boolean(false))
         );
+        // The vehicle data's schedule as it is.
+        assert_eq!(start(vr::SHIFT_SPEED_SCALE), Some(Start::Real(1.0)));
     }
 
     #[test]
