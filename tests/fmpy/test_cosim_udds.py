@@ -46,8 +46,19 @@ class Port:
         self._set(self.slave.fmu.component, self.references, self.count, self.values)
 
 
+class Run:
+    """What a co-simulation produced; its repr stays short in test reports."""
+
+    def __init__(self, fuel_mass_g, distance_m, time, speed, target):
+        self.fuel_mass_g, self.distance_m = fuel_mass_g, distance_m
+        self.time, self.speed, self.target = time, speed, target
+
+    def __repr__(self):
+        return f"Run(fuel_mass_g={self.fuel_mass_g:.3f}, distance_m={self.distance_m:.2f}, steps={len(self.time) - 1})"
+
+
 def cosimulate(driver, plant, cycle_name):
-    """Runs the cycle; returns the fuel mass (g) used and the distance (m) driven over it, the
+    """Runs the cycle: the fuel mass (g) used and the distance (m) driven over it, the
     communication points, the vehicle speed recorded at each and the cycle speed there."""
     time_s, speed_mps, grade = load_cycle(cycle_name)
     start, end = time_s[0], time_s[-1]
@@ -93,7 +104,7 @@ def cosimulate(driver, plant, cycle_name):
         recorded_speed[n + 1] = vehicle_speed
 
     final_fuel_g, final_distance_m = plant.get_reals(["engine.fuelMass", "vehicle.distance"])
-    return final_fuel_g - initial_fuel_g, final_distance_m - initial_distance_m, t, recorded_speed, cycle_speed
+    return Run(final_fuel_g - initial_fuel_g, final_distance_m - initial_distance_m, t, recorded_speed, cycle_speed)
 
 
 @pytest.fixture(scope="module")
@@ -113,19 +124,20 @@ def rust_master(tmp_path_factory, python_master):
 
 
 def test_python_master_follows_the_trace(python_master):
-    fuel_mass_g, distance_m, t, speed, target = python_master
+    run = python_master
     time_s, speed_mps, _ = load_cycle("udds")
     trace_distance_m = float(np.sum(np.diff(time_s) * (speed_mps[1:] + speed_mps[:-1]) / 2))
-    assert distance_m == pytest.approx(trace_distance_m, rel=1e-2)
+    assert run.distance_m == pytest.approx(trace_distance_m, rel=1e-2)
     # The driver keeps within the EPA band of 2 mph (0.894 m/s) of the trace most of the time.
-    assert np.mean(np.abs(speed - target) < 0.894) > 0.95
-    assert abs(speed[-1]) < 1e-3, "UDDS ends standing"
-    km_per_l = distance_m / 1000.0 / (fuel_mass_g / 745.0)  # gasoline, 745 g/L
+    within_band = float(np.mean(np.abs(run.speed - run.target) < 0.894))
+    assert within_band > 0.95
+    final_speed = float(run.speed[-1])
+    assert abs(final_speed) < 1e-3, f"UDDS ends standing, the car ends at {final_speed:.4f} m/s"
+    km_per_l = run.distance_m / 1000.0 / (run.fuel_mass_g / 745.0)  # gasoline, 745 g/L
     assert 6.0 < km_per_l < 30.0, f"{km_per_l:.2f} km/L is no midsize car's figure on UDDS"
 
 
 def test_rust_and_python_masters_agree_on_fuel_and_distance(python_master, rust_master):
-    fuel_mass_g, distance_m, *_ = python_master
-    assert rust_master["fuel_mass_g"] == pytest.approx(fuel_mass_g, rel=AGREEMENT)
-    assert rust_master["distance_km"] == pytest.approx(distance_m / 1000.0, rel=AGREEMENT)
+    assert rust_master["fuel_mass_g"] == pytest.approx(python_master.fuel_mass_g, rel=AGREEMENT)
+    assert rust_master["distance_km"] == pytest.approx(python_master.distance_m / 1000.0, rel=AGREEMENT)
 

@@ -140,13 +140,17 @@ def test_a_rolling_stop_on_the_brakes_stays_stopped(powertrain, driver, creep_to
     _, trace = _idle_on_the_brakes(powertrain, driver, brake, initial_speed=initial_speed, duration=15.0)
     speed, time = trace["vehicle.speed"], trace["time"]
     last = time >= 10.0
-    assert np.abs(speed[last]).max() < 1e-3, (
+    moving_late = float(np.abs(speed[last]).max())
+    assert moving_late < 1e-3, (
         f"from {initial_speed} m/s on {brake:.0f} N.m of brake torque ({brake_over_creep} times the creep "
-        f"torque) the car still moves after 10 s, up to {np.abs(speed[last]).max():.4f} m/s"
+        f"torque) the car still moves after 10 s, up to {moving_late:.4f} m/s"
     )
     stopped = np.flatnonzero(np.abs(speed) < 1e-3)[0]
-    assert np.abs(speed[stopped:]).max() < 1e-3, "the stopped car moves again (stick-slip)"
-    assert speed.min() > -1e-3, "the car rolls backwards"
+    moving_again = float(np.abs(speed[stopped:]).max())
+    assert moving_again < 1e-3, (
+        f"stopped at {time[stopped]:.2f} s, the car moves again up to {moving_again:.4f} m/s (stick-slip)"
+    )
+    assert float(speed.min()) > -1e-3, "the car rolls backwards"
     distance = trace["vehicle.distance"][last]
     assert distance.max() - distance.min() < 1e-3
 
