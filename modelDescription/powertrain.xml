@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="powertrain"
-  guid="{94fd3ec1-8e48-f732-3954-eb6a761b29ba}"
+  guid="{654e7bbb-72f0-f6c2-4750-431fd8bf83a1}"
   description="Powertrain plant of a conventional car: SI engine with fuel map, torque converter, 4-speed automatic transmission, differential, wheels with brakes, longitudinal dynamics; energy accounting"
   version="0.1.0"
   generationTool="vehsim"
@@ -190,143 +190,163 @@
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 27 -->
-    <ScalarVariable name="energy.transmissionLoss" valueReference="26" description="Energy lost in the gearbox" causality="output" variability="continuous">
+    <ScalarVariable name="energy.lockupClutchLoss" valueReference="26" description="Energy dissipated in the torque converter&apos;s lock-up clutch as it engages (zero without torqueConverter.lockup)" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 28 -->
-    <ScalarVariable name="energy.differentialLoss" valueReference="27" description="Energy lost in the differential" causality="output" variability="continuous">
+    <ScalarVariable name="energy.transmissionLoss" valueReference="27" description="Energy lost in the gearbox" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 29 -->
-    <ScalarVariable name="energy.tireSlipLoss" valueReference="28" description="Energy lost in tyre slip when the driveline force exceeds the grip" causality="output" variability="continuous">
+    <ScalarVariable name="energy.differentialLoss" valueReference="28" description="Energy lost in the differential" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 30 -->
-    <ScalarVariable name="energy.wheel" valueReference="29" description="Wheel work: integral of tractive force x speed (net)" causality="output" variability="continuous">
+    <ScalarVariable name="energy.tireSlipLoss" valueReference="29" description="Energy lost in tyre slip when the driveline force exceeds the grip" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 31 -->
-    <ScalarVariable name="energy.wheelTraction" valueReference="30" description="Positive part of the wheel work (traction only)" causality="output" variability="continuous">
+    <ScalarVariable name="energy.wheel" valueReference="30" description="Wheel work: integral of tractive force x speed (net)" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 32 -->
-    <ScalarVariable name="energy.brake" valueReference="31" description="Energy dissipated in the service brakes" causality="output" variability="continuous">
+    <ScalarVariable name="energy.wheelTraction" valueReference="31" description="Positive part of the wheel work (traction only)" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 33 -->
-    <ScalarVariable name="energy.aero" valueReference="32" description="Work against aerodynamic drag" causality="output" variability="continuous">
+    <ScalarVariable name="energy.brake" valueReference="32" description="Energy dissipated in the service brakes" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 34 -->
-    <ScalarVariable name="energy.rolling" valueReference="33" description="Work against rolling resistance" causality="output" variability="continuous">
+    <ScalarVariable name="energy.aero" valueReference="33" description="Work against aerodynamic drag" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 35 -->
-    <ScalarVariable name="energy.grade" valueReference="34" description="Work against gravity: potential energy gained" causality="output" variability="continuous">
+    <ScalarVariable name="energy.rolling" valueReference="34" description="Work against rolling resistance" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 36 -->
-    <ScalarVariable name="energy.kinetic" valueReference="35" description="Kinetic energy of the car: 1/2 M v^2" causality="output" variability="continuous">
+    <ScalarVariable name="energy.grade" valueReference="35" description="Work against gravity: potential energy gained" causality="output" variability="continuous">
       <Real unit="J"/>
     </ScalarVariable>
     <!-- 37 -->
-    <ScalarVariable name="vehicle.mass" valueReference="36" description="Vehicle mass" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" min="0.0" start="1500.0"/>
+    <ScalarVariable name="energy.kinetic" valueReference="36" description="Kinetic energy of the car: 1/2 M v^2" causality="output" variability="continuous">
+      <Real unit="J"/>
     </ScalarVariable>
     <!-- 38 -->
-    <ScalarVariable name="vehicle.dragCoefficient" valueReference="37" description="Aerodynamic drag coefficient Cd" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="0.33"/>
+    <ScalarVariable name="vehicle.mass" valueReference="37" description="Vehicle mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="1500.0"/>
     </ScalarVariable>
     <!-- 39 -->
-    <ScalarVariable name="vehicle.frontalArea" valueReference="38" description="Frontal area Af" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m2" min="0.0" start="2.0"/>
+    <ScalarVariable name="vehicle.dragCoefficient" valueReference="38" description="Aerodynamic drag coefficient Cd" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.33"/>
     </ScalarVariable>
     <!-- 40 -->
-    <ScalarVariable name="vehicle.rollingResistance" valueReference="39" description="Rolling resistance coefficient Cr" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="0.015"/>
+    <ScalarVariable name="vehicle.frontalArea" valueReference="39" description="Frontal area Af" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.0" start="2.0"/>
     </ScalarVariable>
     <!-- 41 -->
-    <ScalarVariable name="environment.airDensity" valueReference="40" description="Air density" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg/m3" min="0.0" start="1.225"/>
+    <ScalarVariable name="vehicle.rollingResistance" valueReference="40" description="Rolling resistance coefficient Cr" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.015"/>
     </ScalarVariable>
     <!-- 42 -->
-    <ScalarVariable name="environment.gravity" valueReference="41" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s2" min="0.0" start="9.81"/>
+    <ScalarVariable name="environment.airDensity" valueReference="41" description="Air density" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg/m3" min="0.0" start="1.225"/>
     </ScalarVariable>
     <!-- 43 -->
-    <ScalarVariable name="wheel.radius" valueReference="42" description="Wheel rolling radius" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" min="0.0" start="0.35"/>
+    <ScalarVariable name="environment.gravity" valueReference="42" description="Gravitational acceleration" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" min="0.0" start="9.81"/>
     </ScalarVariable>
     <!-- 44 -->
-    <ScalarVariable name="wheel.tireRoadFriction" valueReference="43" description="Tyre-road friction coefficient: the wheel force is limited to mu M g cos(a)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="1.0"/>
+    <ScalarVariable name="wheel.radius" valueReference="43" description="Wheel rolling radius" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="0.35"/>
     </ScalarVariable>
     <!-- 45 -->
-    <ScalarVariable name="brake.maxTorque" valueReference="44" description="Largest service-brake torque, all wheels" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" min="0.0" start="5150.0"/>
-    </ScalarVariable>
-    <!-- 46 -->
-    <ScalarVariable name="differential.ratio" valueReference="45" description="Final drive ratio" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="3.73"/>
-    </ScalarVariable>
-    <!-- 47 -->
-    <ScalarVariable name="differential.efficiency" valueReference="46" description="Final drive efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" max="1.0" start="0.99"/>
-    </ScalarVariable>
-    <!-- 48 -->
-    <ScalarVariable name="transmission.gearRatio1" valueReference="47" description="Ratio of gear 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="3.06"/>
-    </ScalarVariable>
-    <!-- 49 -->
-    <ScalarVariable name="transmission.gearRatio2" valueReference="48" description="Ratio of gear 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="1.62"/>
-    </ScalarVariable>
-    <!-- 50 -->
-    <ScalarVariable name="transmission.gearRatio3" valueReference="49" description="Ratio of gear 3" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="wheel.tireRoadFriction" valueReference="44" description="Tyre-road friction coefficient: the wheel force is limited to mu M g cos(a)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
+    <!-- 46 -->
+    <ScalarVariable name="brake.maxTorque" valueReference="45" description="Largest service-brake torque, all wheels" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="5150.0"/>
+    </ScalarVariable>
+    <!-- 47 -->
+    <ScalarVariable name="differential.ratio" valueReference="46" description="Final drive ratio" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="3.73"/>
+    </ScalarVariable>
+    <!-- 48 -->
+    <ScalarVariable name="differential.efficiency" valueReference="47" description="Final drive efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.99"/>
+    </ScalarVariable>
+    <!-- 49 -->
+    <ScalarVariable name="transmission.gearRatio1" valueReference="48" description="Ratio of gear 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="3.06"/>
+    </ScalarVariable>
+    <!-- 50 -->
+    <ScalarVariable name="transmission.gearRatio2" valueReference="49" description="Ratio of gear 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.62"/>
+    </ScalarVariable>
     <!-- 51 -->
-    <ScalarVariable name="transmission.gearRatio4" valueReference="50" description="Ratio of gear 4" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="0.7"/>
+    <ScalarVariable name="transmission.gearRatio3" valueReference="50" description="Ratio of gear 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1.0"/>
     </ScalarVariable>
     <!-- 52 -->
-    <ScalarVariable name="transmission.efficiency" valueReference="51" description="Gearbox efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" max="1.0" start="0.9"/>
+    <ScalarVariable name="transmission.gearRatio4" valueReference="51" description="Ratio of gear 4" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.7"/>
     </ScalarVariable>
     <!-- 53 -->
-    <ScalarVariable name="engine.inertia" valueReference="52" description="Engine and converter pump inertia" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" min="0.0" start="0.1"/>
+    <ScalarVariable name="transmission.efficiency" valueReference="52" description="Gearbox efficiency, in the direction of power flow" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.9"/>
     </ScalarVariable>
     <!-- 54 -->
-    <ScalarVariable name="engine.idleSpeed" valueReference="53" description="Idle speed; below it the plant&apos;s stall guard adds torque (10 N.m per rad/s)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="83.7758040957278"/>
+    <ScalarVariable name="engine.inertia" valueReference="53" description="Engine and converter pump inertia" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.1"/>
     </ScalarVariable>
     <!-- 55 -->
-    <ScalarVariable name="engine.maxSpeed" valueReference="54" description="Rev limiter: above it the torque falls to the motoring torque within 100 rpm" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="628.3185307179587"/>
+    <ScalarVariable name="engine.idleSpeed" valueReference="54" description="Idle speed; below it the plant&apos;s stall guard adds torque (10 N.m per rad/s)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="83.7758040957278"/>
     </ScalarVariable>
     <!-- 56 -->
-    <ScalarVariable name="engine.idleFuelRate" valueReference="55" description="Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="g/s" min="0.0" start="0.144418"/>
+    <ScalarVariable name="engine.maxSpeed" valueReference="55" description="Rev limiter: above it the torque falls to the motoring torque within 100 rpm" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="628.3185307179587"/>
     </ScalarVariable>
     <!-- 57 -->
-    <ScalarVariable name="engine.fuelCutoff" valueReference="56" description="Cut the fuel on a closed throttle (torque command &lt;= 0) above engine.fuelCutoffSpeed" causality="parameter" variability="fixed" initial="exact">
-      <Boolean start="true"/>
+    <ScalarVariable name="engine.idleFuelRate" valueReference="56" description="Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="g/s" min="0.0" start="0.144418"/>
     </ScalarVariable>
     <!-- 58 -->
-    <ScalarVariable name="engine.fuelCutoffSpeed" valueReference="57" description="Engine speed above which a closed throttle cuts the fuel" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="125.66370614359172"/>
+    <ScalarVariable name="engine.fuelCutoff" valueReference="57" description="Cut the fuel on a closed throttle (torque command &lt;= 0) above engine.fuelCutoffSpeed" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
     </ScalarVariable>
     <!-- 59 -->
-    <ScalarVariable name="solver.step" valueReference="58" description="Internal fixed step of the ode3 (Bogacki-Shampine) solver; the communication step is split into whole substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.0" max="0.02" start="0.01"/>
+    <ScalarVariable name="engine.fuelCutoffSpeed" valueReference="58" description="Engine speed above which a closed throttle cuts the fuel" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="125.66370614359172"/>
     </ScalarVariable>
     <!-- 60 -->
-    <ScalarVariable name="vehicle.initialSpeed" valueReference="59" description="Vehicle speed at the start; the engine starts at the converter&apos;s turbine speed in gear, at least idle" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m/s" displayUnit="km/h" min="0.0" start="0.0"/>
+    <ScalarVariable name="torqueConverter.lockup" valueReference="59" description="Fit the torque converter with a lock-up clutch (default off: the seed&apos;s converter has none). Engaged, the engine turns with the turbine and the converter loses nothing; it engages from torqueConverter.lockupMinGear with no brake applied, the turbine above torqueConverter.lockupSpeed and the speed ratio (or its inverse in overrun) at least torqueConverter.lockupSpeedRatio, and opens on a gear change, on braking or 100 rpm below the lock-up speed. Changes fuel economy" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- 61 -->
-    <ScalarVariable name="vehicle.file" valueReference="60" description="Vehicle data file (.toml or .json; relative paths are looked up in the FMU resources, then the working directory); empty: the built-in reference vehicle. Parameters that are set override its values" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="torqueConverter.lockupMinGear" valueReference="60" description="Lowest gear in which the lock-up clutch engages" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="4" start="3"/>
+    </ScalarVariable>
+    <!-- 62 -->
+    <ScalarVariable name="torqueConverter.lockupSpeedRatio" valueReference="61" description="The lock-up clutch engages once the converter is this near coupling: turbine / pump speed, or pump / turbine speed in overrun, at least this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" max="1.0" start="0.85"/>
+    </ScalarVariable>
+    <!-- 63 -->
+    <ScalarVariable name="torqueConverter.lockupSpeed" valueReference="62" description="Turbine speed above which the lock-up clutch engages; it opens 100 rpm below" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="rpm" min="0.0" start="125.66370614359172"/>
+    </ScalarVariable>
+    <!-- 64 -->
+    <ScalarVariable name="solver.step" valueReference="63" description="Internal fixed step of the ode3 (Bogacki-Shampine) solver; the communication step is split into whole substeps no longer than this" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" max="0.02" start="0.01"/>
+    </ScalarVariable>
+    <!-- 65 -->
+    <ScalarVariable name="vehicle.initialSpeed" valueReference="64" description="Vehicle speed at the start; the engine starts at the converter&apos;s turbine speed in gear, at least idle" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" displayUnit="km/h" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <!-- 66 -->
+    <ScalarVariable name="vehicle.file" valueReference="65" description="Vehicle data file (.toml or .json; relative paths are looked up in the FMU resources, then the working directory); empty: the built-in reference vehicle. Parameters that are set override its values" causality="parameter" variability="fixed" initial="exact">
       <String start=""/>
     </ScalarVariable>
   </ModelVariables>
@@ -362,6 +382,7 @@
       <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
+      <Unknown index="37"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -394,6 +415,7 @@
       <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
+      <Unknown index="37"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

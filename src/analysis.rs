@@ -124,7 +124,7 @@ const IDENTITIES: [(&str, &str, &[&str], &[&str]); 3] = [
             "differentialLoss",
             "wheel",
         ],
-        &["tireSlipLoss"],
+        &["tireSlipLoss", "lockupClutchLoss"],
     ),
     (
         "vehicle",

@@ -209,12 +209,13 @@ pub fn render(input: &ReportInput) -> Result<String> {
 
 /// The powertrain's energies in the order energy flows, from the fuel to the road; others
 /// follow in name order.
-const ENERGY_ORDER: [&str; 16] = [
+const ENERGY_ORDER: [&str; 17] = [
     "fuel",
     "engineLoss",
     "engine",
     "engineInertia",
     "torqueConverterLoss",
+    "lockupClutchLoss",
     "transmissionLoss",
     "differentialLoss",
     "tireSlipLoss",

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use vehicle::body::RoadConditions;
 
 use crate::parameters::{self, Settings};
-use crate::plant::{Inputs, Plant, State, state};
+use crate::plant::{Inputs, LockupState, Plant, State, state};
 use crate::variables::{MODEL_INFO, vr};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -24,6 +24,8 @@ struct Running {
     plant: Plant,
     settings: Settings,
     state: State,
+    /// The lock-up clutch: engaged in this gear, or open.
+    lockup: LockupState,
     /// Road conditions for the last (grade, wind) seen: the trigonometry runs only on a change.
     road_inputs: (f64, f64),
     #[serde(skip, default)]
@@ -80,7 +82,7 @@ impl Running {
 
     fn write_outputs(&self, store: &mut Store, u: &Inputs) {
         let x = &self.state;
-        let (_, s) = self.plant.rates(x, u);
+        let (_, s) = self.plant.rates(x, u, self.lockup);
         let engine_speed = x[state::ENGINE_SPEED];
         let speed = x[state::VEHICLE_SPEED];
         let real = &mut store.real;
@@ -113,6 +115,7 @@ impl Running {
             0.5 * self.plant.engine.inertia_kg_m2() * engine_speed * engine_speed,
         );
         set(vr::ENERGY_CONVERTER_LOSS, x[state::CONVERTER_LOSS]);
+        set(vr::ENERGY_LOCKUP_LOSS, x[state::LOCKUP_LOSS]);
         set(vr::ENERGY_TRANSMISSION_LOSS, x[state::TRANSMISSION_LOSS]);
         set(vr::ENERGY_DIFFERENTIAL_LOSS, x[state::DIFFERENTIAL_LOSS]);
         set(vr::ENERGY_TIRE_SLIP_LOSS, x[state::TIRE_SLIP_LOSS]);
@@ -143,6 +146,11 @@ impl Powertrain {
         self.running.as_ref().map(|r| &r.state)
     }
 
+    /// The lock-up clutch's state (after initialization): `Some(gear)` while engaged.
+    pub fn lockup(&self) -> Option<LockupState> {
+        self.running.as_ref().map(|r| r.lockup)
+    }
+
     /// The assembled plant (after initialization).
     pub fn plant(&self) -> Option<&Plant> {
         self.running.as_ref().map(|r| &r.plant)
@@ -165,10 +173,13 @@ impl fmi2::Model for Powertrain {
         log: &dyn Log,
     ) -> Result<(), String> {
         let data = parameters::vehicle_data(store, self.resource_dir.as_deref())?;
-        let settings = parameters::settings(store)?;
-        let plant = Plant::new(&data, settings.fuel_cutoff).map_err(|e| e.to_string())?;
+        let settings = parameters::settings(store, data.transmission.gear_ratios.len())?;
+        let plant = Plant::new(&data, settings.fuel_cutoff)
+            .map_err(|e| e.to_string())?
+            .with_lockup(settings.lockup);
         let mut running = Running {
             state: State::zeros(),
+            lockup: None,
             plant,
             settings,
             road_inputs: (0.0, 0.0),
@@ -198,6 +209,7 @@ impl fmi2::Model for Powertrain {
         let inputs = running.inputs(store).map_err(Failure::Error)?;
         running.state = running.plant.advance(
             &running.state,
+            &mut running.lockup,
             &inputs,
             step,
             running.settings.solver_step_s,

@@ -9,6 +9,8 @@ use fmi2::Store;
 use vehicle::data::VehicleData;
 use vehicle::units::RAD_PER_S_PER_RPM;
 
+use crate::plant::Lockup;
+
 use crate::variables::{VARIABLES, vr};
 
 /// One Real parameter that stands for a field of the vehicle data.
@@ -216,9 +218,45 @@ pub struct Settings {
     pub solver_step_s: f64,
     pub initial_speed_m_s: f64,
     pub fuel_cutoff: bool,
+    /// `None`: no lock-up clutch (`torqueConverter.lockup` off).
+    pub lockup: Option<Lockup>,
 }
 
-pub fn settings(store: &Store) -> Result<Settings, String> {
+/// The lock-up clutch's settings if `torqueConverter.lockup` is on; `gears` is the vehicle's
+/// number of forward gears.
+/// The settings are checked even with the clutch off, so a mistyped value is reported.
+fn lockup(store: &Store, gears: usize) -> Result<Option<Lockup>, String> {
+    let min_gear = store.integer[vr::LOCKUP_MIN_GEAR as usize];
+    let min_gear = usize::try_from(min_gear)
+        .ok()
+        .filter(|g| (1..=gears).contains(g))
+        .ok_or_else(|| {
+            format!(
+                "torqueConverter.lockupMinGear = {min_gear}: the gearbox has gears 1 to {gears}"
+            )
+        })?;
+    let ratio = store.real[vr::LOCKUP_SPEED_RATIO as usize];
+    if !(ratio > 0.0 && ratio <= 1.0) {
+        return Err(format!(
+            "torqueConverter.lockupSpeedRatio = {ratio}: must be in (0, 1]"
+        ));
+    }
+    let speed = store.real[vr::LOCKUP_SPEED as usize];
+    if !(speed.is_finite() && speed >= 0.0) {
+        return Err(format!(
+            "torqueConverter.lockupSpeed = {speed} rad/s: must be finite and >= 0"
+        ));
+    }
+    let fitted = store.boolean[vr::LOCKUP as usize];
+    Ok(fitted.then_some(Lockup {
+        min_gear,
+        engage_speed_ratio: ratio,
+        engage_speed_rad_s: speed,
+    }))
+}
+
+/// The settings for a vehicle with `gears` forward gears.
+pub fn settings(store: &Store, gears: usize) -> Result<Settings, String> {
     let solver_step_s = store.real[vr::SOLVER_STEP as usize];
     if !(solver_step_s > 0.0 && solver_step_s <= crate::variables::SOLVER_STEP_MAX_S) {
         return Err(format!(
@@ -236,5 +274,6 @@ pub fn settings(store: &Store) -> Result<Settings, String> {
         solver_step_s,
         initial_speed_m_s,
         fuel_cutoff: store.boolean[vr::ENGINE_FUEL_CUTOFF as usize],
+        lockup: lockup(store, gears)?,
     })
 }

@@ -14,6 +14,13 @@
 //!   turns with the pump, so the converter transmits nothing and loads the engine with nothing.
 //! - A gear change is an instantaneous change of ratio: the turbine speed jumps with it and the
 //!   converter's slip takes up the mismatch.
+//! - Lock-up clutch (optional, [`Lockup`]; the seed's converter has none): when engaged it ties
+//!   the pump to the turbine, so the engine turns with the wheels and its inertia joins the
+//!   car's. The engagement is decided at the start of each communication step (see
+//!   [`Plant::lockup_after`]); engaging is an inelastic coupling of the engine to the car that
+//!   conserves angular momentum through the gears, and what it dissipates is the clutch's loss.
+//!   While engaged the converter's fluid passes no torque (its speed ratio is 1) and loses
+//!   nothing.
 //! - The engine cannot stall in the plant: its stall guard (see `vehicle::engine`) adds torque
 //!   below idle speed.
 //! - Brakes are stiction elements (see `vehicle::wheel`): a held car stays at exactly zero
@@ -53,7 +60,8 @@ pub mod state {
     pub const AERO: usize = 13;
     pub const ROLLING: usize = 14;
     pub const GRADE: usize = 15;
-    pub const COUNT: usize = 16;
+    pub const LOCKUP_LOSS: usize = 16;
+    pub const COUNT: usize = 17;
 }
 
 pub type State = SVector<f64, { state::COUNT }>;
@@ -83,6 +91,25 @@ pub struct Signals {
     pub acceleration_m_s2: f64,
 }
 
+/// Below the engage speed by this much the lock-up clutch opens again, so a turbine speed
+/// hovering about the engage speed does not open and close it at every step.
+pub const LOCKUP_RELEASE_BAND_RAD_S: f64 = 100.0 * vehicle::units::RAD_PER_S_PER_RPM;
+
+/// When the torque converter's lock-up clutch engages (a control inside the plant, like a
+/// transmission controller's lock-up schedule).
+///
+/// It engages in gear `min_gear` or higher, with no brake applied, when the turbine turns at
+/// `engage_speed_rad_s` or faster and the converter is near coupling: turbine / pump speed
+/// (or its inverse in overrun) at least `engage_speed_ratio`. It opens on a gear change (and
+/// engages again when the conditions hold in the new gear), when the brake is applied, and
+/// when the turbine slows below the engage speed less [`LOCKUP_RELEASE_BAND_RAD_S`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Lockup {
+    pub min_gear: usize,
+    pub engage_speed_ratio: f64,
+    pub engage_speed_rad_s: f64,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Plant {
     pub engine: Engine,
@@ -91,7 +118,12 @@ pub struct Plant {
     pub differential: Differential,
     pub wheel: Wheel,
     pub body: Body,
+    /// `None`: no lock-up clutch, the converter always slips.
+    pub lockup: Option<Lockup>,
 }
+
+/// The lock-up clutch's state between steps: `Some(gear)` while engaged in that gear.
+pub type LockupState = Option<usize>;
 
 /// Shaft speeds and torques down the driveline at one state.
 struct Driveline {
@@ -113,7 +145,14 @@ impl Plant {
             differential: Differential::new(&data.differential)?,
             wheel: Wheel::new(&data.wheel)?,
             body: Body::new(&data.body)?,
+            lockup: None,
         })
+    }
+
+    /// The plant with a lock-up clutch (`None`: without).
+    pub fn with_lockup(mut self, lockup: Option<Lockup>) -> Plant {
+        self.lockup = lockup;
+        self
     }
 
     /// The state at the start: the given vehicle speed, the engine at the turbine speed in
@@ -157,16 +196,20 @@ impl Plant {
         }
     }
 
-    /// Time derivative of the state, and the signals at that state.
+    /// Time derivative of the state, and the signals at that state, with the lock-up clutch
+    /// engaged in the gear `lockup` names (`None`: open).
     #[inline]
-    pub fn rates(&self, x: &State, u: &Inputs) -> (State, Signals) {
-        self.rates_moving(x, u, motion_of(x))
+    pub fn rates(&self, x: &State, u: &Inputs, lockup: LockupState) -> (State, Signals) {
+        self.rates_moving(x, u, motion_of(x), lockup_engaged(lockup, u))
     }
 
     /// [`Plant::rates`] with the friction acting against `motion` (see
     /// [`Wheel::forces_moving`]).
     #[inline]
-    fn rates_moving(&self, x: &State, u: &Inputs, motion: f64) -> (State, Signals) {
+    fn rates_moving(&self, x: &State, u: &Inputs, motion: f64, locked: bool) -> (State, Signals) {
+        if locked && let Some(rates) = self.rates_locked(x, u, motion) {
+            return rates;
+        }
         let engine_speed = x[state::ENGINE_SPEED];
         let speed = x[state::VEHICLE_SPEED];
         let engine = self
@@ -223,14 +266,176 @@ impl Plant {
         (dx, signals)
     }
 
+    /// The rates with the lock-up clutch engaged: engine and turbine one shaft, tied to the
+    /// wheels, so the engine's inertia joins the car's. With `T_c` the clutch torque (into the
+    /// gearbox), `G` the turbine speed per vehicle speed and `k` the wheel force per clutch
+    /// torque (both gear ratios and efficiencies in the direction of power flow, over the
+    /// radius): `J G a = T_e - T_c` and `M a = k T_c + F_road`, so
+    /// `a = (k T_e + F_road) / (M + k J G)`. The direction of power flow is that of `T_c`,
+    /// which is positive exactly when the car alone would fall behind the engine alone
+    /// (`F_road / M < T_e / (J G)`). Beyond the grip the tractive force is the grip and
+    /// `a = (grip + F_road) / M`. The clutch is never engaged with the brakes applied, so
+    /// `F_road` (drag, rolling, grade) does not depend on the drive. `None` in neutral (never
+    /// engaged there).
+    fn rates_locked(&self, x: &State, u: &Inputs, motion: f64) -> Option<(State, Signals)> {
+        let gearing = self.transmission.gearing(u.gear)?;
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        let engine = self
+            .engine
+            .operate(engine_speed, u.engine_torque_command_nm);
+        let wheel_speed = self.wheel.speed_rad_s(speed);
+        let output_speed = self.differential.gearing.input_speed(wheel_speed);
+        let turbine_speed = gearing.input_speed(output_speed);
+        let final_drive = self.differential.gearing;
+        let radius = self.wheel.radius_m;
+        let mass = self.body.mass_kg;
+        let inertia = self.engine.inertia_kg_m2();
+        let turbine_per_speed = gearing.ratio * final_drive.ratio / radius;
+        let road = self
+            .wheel
+            .forces_moving(speed, motion, 0.0, u.brake_torque_command_nm, &u.road)
+            .net_force_n;
+        let driving = road * inertia * turbine_per_speed <= mass * engine.torque_nm;
+        let efficiency = gearing.efficiency * final_drive.efficiency;
+        let force_per_torque = turbine_per_speed
+            * if driving {
+                efficiency
+            } else {
+                1.0 / efficiency
+            };
+        let mut acceleration = (force_per_torque * engine.torque_nm + road)
+            / (mass + force_per_torque * inertia * turbine_per_speed);
+        let grip = self.wheel.tire_road_friction * u.road.normal_force_n;
+        let drive =
+            force_per_torque * (engine.torque_nm - inertia * turbine_per_speed * acceleration);
+        if drive.abs() > grip {
+            acceleration = (grip.copysign(drive) + road) / mass;
+        }
+        let clutch_torque = engine.torque_nm - inertia * turbine_per_speed * acceleration;
+        let output_torque = gearing.output_torque(clutch_torque, turbine_speed);
+        let wheel_torque = self.differential.output_torque(output_torque, output_speed);
+        let forces = self.wheel.forces_moving(
+            speed,
+            motion,
+            wheel_torque,
+            u.brake_torque_command_nm,
+            &u.road,
+        );
+        // The forces give the same acceleration to round-off; the engine follows it exactly,
+        // so the two speeds stay tied.
+        let acceleration = forces.net_force_n / mass;
+        let engine_power = engine.torque_nm * engine_speed;
+        let clutch_power = clutch_torque * engine_speed;
+        let turbine_power = clutch_torque * turbine_speed;
+        let output_power = output_torque * output_speed;
+        let wheel_power = forces.tractive_force_n * speed;
+
+        let mut dx = State::zeros();
+        dx[state::ENGINE_SPEED] = turbine_per_speed * acceleration;
+        dx[state::VEHICLE_SPEED] = acceleration;
+        dx[state::DISTANCE] = speed;
+        dx[state::FUEL_MASS] = engine.fuel_rate_g_per_s;
+        dx[state::ENGINE_WORK] = engine_power;
+        dx[state::ENGINE_LOSS] =
+            engine.fuel_rate_g_per_s * self.engine.fuel_lhv_j_per_g() - engine_power;
+        // Zero but for the round-off between the two tied speeds.
+        dx[state::LOCKUP_LOSS] = clutch_power - turbine_power;
+        dx[state::TRANSMISSION_LOSS] = turbine_power - output_power;
+        dx[state::DIFFERENTIAL_LOSS] = output_power - wheel_torque * wheel_speed;
+        dx[state::TIRE_SLIP_LOSS] = forces.slip_force_n * speed;
+        dx[state::WHEEL_WORK] = wheel_power;
+        dx[state::WHEEL_TRACTION_WORK] = wheel_power.max(0.0);
+        dx[state::BRAKE] = -forces.brake_force_n * speed;
+        dx[state::AERO] = -forces.aero_force_n * speed;
+        dx[state::ROLLING] = -forces.rolling_force_n * speed;
+        dx[state::GRADE] = -forces.grade_force_n * speed;
+
+        let signals = Signals {
+            engine_torque_nm: engine.torque_nm,
+            fuel_rate_g_per_s: engine.fuel_rate_g_per_s,
+            pump_torque_nm: clutch_torque,
+            turbine_torque_nm: clutch_torque,
+            turbine_speed_rad_s: turbine_speed,
+            transmission_output_speed_rad_s: output_speed,
+            wheel_speed_rad_s: wheel_speed,
+            speed_ratio: TorqueConverter::speed_ratio(engine_speed, turbine_speed),
+            tractive_force_n: forces.tractive_force_n,
+            acceleration_m_s2: acceleration,
+        };
+        Some((dx, signals))
+    }
+
+    /// The lock-up clutch's state for the step about to start from `x` with inputs `u`, given
+    /// its state `before` (see [`Lockup`] for the rule).
+    pub fn lockup_after(&self, x: &State, u: &Inputs, before: LockupState) -> LockupState {
+        let lockup = self.lockup?;
+        if u.gear < lockup.min_gear || u.brake_torque_command_nm > 0.0 {
+            return None;
+        }
+        let gearing = self.transmission.gearing(u.gear)?;
+        let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
+        let turbine_speed = gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+        if before == Some(u.gear) {
+            let holds = turbine_speed >= lockup.engage_speed_rad_s - LOCKUP_RELEASE_BAND_RAD_S;
+            return holds.then_some(u.gear);
+        }
+        let engine_speed = x[state::ENGINE_SPEED];
+        let near_coupling = if turbine_speed <= engine_speed {
+            turbine_speed >= lockup.engage_speed_ratio * engine_speed
+        } else {
+            engine_speed >= lockup.engage_speed_ratio * turbine_speed
+        };
+        (turbine_speed >= lockup.engage_speed_rad_s && near_coupling).then_some(u.gear)
+    }
+
+    /// Engages the lock-up clutch in `gear`: an inelastic coupling of the engine to the car.
+    /// The clutch's angular impulse `P` (engine to turbine) brings both to one speed:
+    /// `J (w - w_e) = -P` and `M (v' - v) = k P` (`k` as in [`Plant::rates_locked`], in the
+    /// direction of `P`), `w = G v'`. The car's energy change is booked as wheel work, and what
+    /// the two bodies lose together (never negative, gear losses included) as the clutch's loss.
+    fn engage_lockup(&self, x: &mut State, gear: usize) {
+        let Some(gearing) = self.transmission.gearing(gear) else {
+            return;
+        };
+        let final_drive = self.differential.gearing;
+        let turbine_per_speed = gearing.ratio * final_drive.ratio / self.wheel.radius_m;
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        let turbine_speed = turbine_per_speed * speed;
+        let efficiency = gearing.efficiency * final_drive.efficiency;
+        let force_per_torque = turbine_per_speed
+            * if engine_speed >= turbine_speed {
+                efficiency
+            } else {
+                1.0 / efficiency
+            };
+        let inertia = self.engine.inertia_kg_m2();
+        let coupling = turbine_per_speed * force_per_torque * inertia / self.body.mass_kg;
+        let common_speed = (turbine_speed + coupling * engine_speed) / (1.0 + coupling);
+        let speed_after = common_speed / turbine_per_speed;
+        let engine_gain =
+            0.5 * inertia * (common_speed * common_speed - engine_speed * engine_speed);
+        let car_gain = self.body.kinetic_energy_j(speed_after) - self.body.kinetic_energy_j(speed);
+        x[state::ENGINE_SPEED] = common_speed;
+        x[state::VEHICLE_SPEED] = speed_after;
+        x[state::WHEEL_WORK] += car_gain;
+        x[state::WHEEL_TRACTION_WORK] += car_gain.max(0.0);
+        x[state::LOCKUP_LOSS] += -(engine_gain + car_gain);
+    }
+
     /// One Bogacki-Shampine (ode3) step of length `h`: three stages, third order. The friction
     /// direction is the motion at the start of the step for all three stages.
     #[inline]
-    fn ode3_step(&self, x: &State, u: &Inputs, h: f64) -> State {
+    fn ode3_step(&self, x: &State, u: &Inputs, h: f64, locked: bool) -> State {
         let motion = motion_of(x);
-        let k1 = self.rates_moving(x, u, motion).0;
-        let k2 = self.rates_moving(&(x + k1 * (0.5 * h)), u, motion).0;
-        let k3 = self.rates_moving(&(x + k2 * (0.75 * h)), u, motion).0;
+        let k1 = self.rates_moving(x, u, motion, locked).0;
+        let k2 = self
+            .rates_moving(&(x + k1 * (0.5 * h)), u, motion, locked)
+            .0;
+        let k3 = self
+            .rates_moving(&(x + k2 * (0.75 * h)), u, motion, locked)
+            .0;
         x + (k1 * (2.0 / 9.0) + k2 * (1.0 / 3.0) + k3 * (4.0 / 9.0)) * h
     }
 
@@ -243,18 +448,18 @@ impl Plant {
     }
 
     /// One substep, never carrying the vehicle speed through zero.
-    fn substep(&self, x: &State, u: &Inputs, h: f64) -> State {
+    fn substep(&self, x: &State, u: &Inputs, h: f64, locked: bool) -> State {
         let v0 = x[state::VEHICLE_SPEED];
-        let next = self.ode3_step(x, u, h);
+        let next = self.ode3_step(x, u, h, locked);
         let v1 = next[state::VEHICLE_SPEED];
         if v0 == 0.0 || v1 == 0.0 || v0.signum() == v1.signum() {
             return next;
         }
         let to_zero = h * v0 / (v0 - v1);
-        let mut at_zero = self.ode3_step(x, u, to_zero);
+        let mut at_zero = self.ode3_step(x, u, to_zero, locked);
         self.stop_at_zero(&mut at_zero);
         // From exact standstill the stiction decides: held, or breaking away.
-        self.ode3_step(&at_zero, u, h - to_zero)
+        self.ode3_step(&at_zero, u, h - to_zero, locked)
     }
 
     /// `dw_e/dt` alone (engine torque against the converter pump), for the stiffness estimate.
@@ -292,20 +497,47 @@ impl Plant {
 
     /// Advances the state over a communication step `h` in whole substeps no longer than
     /// `max_substep_s`, inputs held. Where the engine-speed loop is stiffer than that step
-    /// allows, the substeps are shortened further (see [`stable_substep_count`]).
-    pub fn advance(&self, x: &State, u: &Inputs, h: f64, max_substep_s: f64) -> State {
-        let stiffness = self.engine_speed_stiffness(x, u);
+    /// allows, the substeps are shortened further (see [`stable_substep_count`]). The lock-up
+    /// clutch's state is decided at the start of the step and held over it.
+    pub fn advance(
+        &self,
+        x: &State,
+        lockup: &mut LockupState,
+        u: &Inputs,
+        h: f64,
+        max_substep_s: f64,
+    ) -> State {
+        let mut x = *x;
+        let before = *lockup;
+        *lockup = self.lockup_after(&x, u, before);
+        if let Some(gear) = *lockup
+            && before != *lockup
+        {
+            self.engage_lockup(&mut x, gear);
+        }
+        let locked = lockup.is_some();
+        // Locked, the engine has no speed loop of its own: it turns with the car.
+        let stiffness = if locked {
+            0.0
+        } else {
+            self.engine_speed_stiffness(&x, u)
+        };
         let substeps = substep_count(h, max_substep_s).max(stable_substep_count(h, stiffness));
         let dt = h / substeps as f64;
-        let mut x = *x;
         for _ in 0..substeps {
-            x = self.substep(&x, u, dt);
+            x = self.substep(&x, u, dt, locked);
             // Cannot happen with the stall guard; kept so a broken input never spins the
             // engine backwards.
             x[state::ENGINE_SPEED] = x[state::ENGINE_SPEED].max(0.0);
         }
         x
     }
+}
+
+/// True when the lock-up state is engaged in the gear of the inputs.
+#[inline]
+fn lockup_engaged(lockup: LockupState, u: &Inputs) -> bool {
+    lockup == Some(u.gear) && u.gear > 0
 }
 
 /// The sign of the vehicle speed, 0 at exact standstill.

@@ -39,44 +39,49 @@ pub mod vr {
     pub const ENERGY_ENGINE_LOSS: u32 = 23;
     pub const ENERGY_ENGINE_INERTIA: u32 = 24;
     pub const ENERGY_CONVERTER_LOSS: u32 = 25;
-    pub const ENERGY_TRANSMISSION_LOSS: u32 = 26;
-    pub const ENERGY_DIFFERENTIAL_LOSS: u32 = 27;
-    pub const ENERGY_TIRE_SLIP_LOSS: u32 = 28;
-    pub const ENERGY_WHEEL: u32 = 29;
-    pub const ENERGY_WHEEL_TRACTION: u32 = 30;
-    pub const ENERGY_BRAKE: u32 = 31;
-    pub const ENERGY_AERO: u32 = 32;
-    pub const ENERGY_ROLLING: u32 = 33;
-    pub const ENERGY_GRADE: u32 = 34;
-    pub const ENERGY_KINETIC: u32 = 35;
+    pub const ENERGY_LOCKUP_LOSS: u32 = 26;
+    pub const ENERGY_TRANSMISSION_LOSS: u32 = 27;
+    pub const ENERGY_DIFFERENTIAL_LOSS: u32 = 28;
+    pub const ENERGY_TIRE_SLIP_LOSS: u32 = 29;
+    pub const ENERGY_WHEEL: u32 = 30;
+    pub const ENERGY_WHEEL_TRACTION: u32 = 31;
+    pub const ENERGY_BRAKE: u32 = 32;
+    pub const ENERGY_AERO: u32 = 33;
+    pub const ENERGY_ROLLING: u32 = 34;
+    pub const ENERGY_GRADE: u32 = 35;
+    pub const ENERGY_KINETIC: u32 = 36;
     // Parameters.
-    pub const VEHICLE_MASS: u32 = 36;
-    pub const DRAG_COEFFICIENT: u32 = 37;
-    pub const FRONTAL_AREA: u32 = 38;
-    pub const ROLLING_RESISTANCE: u32 = 39;
-    pub const AIR_DENSITY: u32 = 40;
-    pub const GRAVITY: u32 = 41;
-    pub const WHEEL_RADIUS: u32 = 42;
-    pub const TIRE_ROAD_FRICTION: u32 = 43;
-    pub const BRAKE_MAX_TORQUE: u32 = 44;
-    pub const DIFFERENTIAL_RATIO: u32 = 45;
-    pub const DIFFERENTIAL_EFFICIENCY: u32 = 46;
-    pub const GEAR_RATIO_1: u32 = 47;
-    pub const GEAR_RATIO_2: u32 = 48;
-    pub const GEAR_RATIO_3: u32 = 49;
-    pub const GEAR_RATIO_4: u32 = 50;
-    pub const TRANSMISSION_EFFICIENCY: u32 = 51;
-    pub const ENGINE_INERTIA: u32 = 52;
-    pub const ENGINE_IDLE_SPEED: u32 = 53;
-    pub const ENGINE_MAX_SPEED: u32 = 54;
-    pub const ENGINE_IDLE_FUEL_RATE: u32 = 55;
-    pub const ENGINE_FUEL_CUTOFF: u32 = 56;
-    pub const ENGINE_FUEL_CUTOFF_SPEED: u32 = 57;
-    pub const SOLVER_STEP: u32 = 58;
-    pub const INITIAL_SPEED: u32 = 59;
-    pub const VEHICLE_FILE: u32 = 60;
+    pub const VEHICLE_MASS: u32 = 37;
+    pub const DRAG_COEFFICIENT: u32 = 38;
+    pub const FRONTAL_AREA: u32 = 39;
+    pub const ROLLING_RESISTANCE: u32 = 40;
+    pub const AIR_DENSITY: u32 = 41;
+    pub const GRAVITY: u32 = 42;
+    pub const WHEEL_RADIUS: u32 = 43;
+    pub const TIRE_ROAD_FRICTION: u32 = 44;
+    pub const BRAKE_MAX_TORQUE: u32 = 45;
+    pub const DIFFERENTIAL_RATIO: u32 = 46;
+    pub const DIFFERENTIAL_EFFICIENCY: u32 = 47;
+    pub const GEAR_RATIO_1: u32 = 48;
+    pub const GEAR_RATIO_2: u32 = 49;
+    pub const GEAR_RATIO_3: u32 = 50;
+    pub const GEAR_RATIO_4: u32 = 51;
+    pub const TRANSMISSION_EFFICIENCY: u32 = 52;
+    pub const ENGINE_INERTIA: u32 = 53;
+    pub const ENGINE_IDLE_SPEED: u32 = 54;
+    pub const ENGINE_MAX_SPEED: u32 = 55;
+    pub const ENGINE_IDLE_FUEL_RATE: u32 = 56;
+    pub const ENGINE_FUEL_CUTOFF: u32 = 57;
+    pub const ENGINE_FUEL_CUTOFF_SPEED: u32 = 58;
+    pub const LOCKUP: u32 = 59;
+    pub const LOCKUP_MIN_GEAR: u32 = 60;
+    pub const LOCKUP_SPEED_RATIO: u32 = 61;
+    pub const LOCKUP_SPEED: u32 = 62;
+    pub const SOLVER_STEP: u32 = 63;
+    pub const INITIAL_SPEED: u32 = 64;
+    pub const VEHICLE_FILE: u32 = 65;
     /// Number of variables.
-    pub const COUNT: usize = 61;
+    pub const COUNT: usize = 66;
 }
 
 /// Number of forward gears the interface offers (`transmission.gearRatio1..4`, gear command
@@ -87,6 +92,13 @@ pub const GEARS: usize = 4;
 /// loop (engine inertia against the converter and the stall guard, time constant about 10 ms
 /// with the reference data) up to about 0.025 s.
 pub const SOLVER_STEP_DEFAULT_S: f64 = 0.01;
+
+/// Lock-up clutch defaults, in use only with `torqueConverter.lockup` on: typical of a
+/// four-speed automatic that locks in 3rd and 4th above about 1200 rpm once the converter is
+/// near coupling. Not vehicle data (the seed's converter has no clutch).
+pub const LOCKUP_MIN_GEAR_DEFAULT: i32 = 3;
+pub const LOCKUP_SPEED_RATIO_DEFAULT: f64 = 0.85;
+pub const LOCKUP_SPEED_DEFAULT_RPM: f64 = 1200.0;
 pub const SOLVER_STEP_MAX_S: f64 = 0.02;
 
 const fn base(kg: i32, m: i32, s: i32, rad: i32, factor: f64) -> BaseUnit {
@@ -403,6 +415,11 @@ pub static VARIABLES: [Variable; vr::COUNT] = [
         "Energy dissipated in the torque converter: integral of pump power - turbine power",
     ),
     energy(
+        "energy.lockupClutchLoss",
+        vr::ENERGY_LOCKUP_LOSS,
+        "Energy dissipated in the torque converter's lock-up clutch as it engages (zero without torqueConverter.lockup)",
+    ),
+    energy(
         "energy.transmissionLoss",
         vr::ENERGY_TRANSMISSION_LOSS,
         "Energy lost in the gearbox",
@@ -663,6 +680,53 @@ pub static VARIABLES: [Variable; vr::COUNT] = [
         ),
         "rpm",
     ),
+    Variable {
+        initial: Some(Initial::Exact),
+        start: Some(Start::Boolean(false)),
+        ..Variable::new(
+            "torqueConverter.lockup",
+            vr::LOCKUP,
+            Kind::Boolean,
+            Causality::Parameter,
+            Variability::Fixed,
+            "Fit the torque converter with a lock-up clutch (default off: the seed's converter has none). Engaged, the engine turns with the turbine and the converter loses nothing; it engages from torqueConverter.lockupMinGear with no brake applied, the turbine above torqueConverter.lockupSpeed and the speed ratio (or its inverse in overrun) at least torqueConverter.lockupSpeedRatio, and opens on a gear change, on braking or 100 rpm below the lock-up speed. Changes fuel economy",
+        )
+    },
+    Variable {
+        initial: Some(Initial::Exact),
+        start: Some(Start::Integer(LOCKUP_MIN_GEAR_DEFAULT)),
+        min: Some(1.0),
+        max: Some(GEARS as f64),
+        ..Variable::new(
+            "torqueConverter.lockupMinGear",
+            vr::LOCKUP_MIN_GEAR,
+            Kind::Integer,
+            Causality::Parameter,
+            Variability::Fixed,
+            "Lowest gear in which the lock-up clutch engages",
+        )
+    },
+    parameter(
+        "torqueConverter.lockupSpeedRatio",
+        vr::LOCKUP_SPEED_RATIO,
+        "1",
+        LOCKUP_SPEED_RATIO_DEFAULT,
+        Some(0.0),
+        Some(1.0),
+        "The lock-up clutch engages once the converter is this near coupling: turbine / pump speed, or pump / turbine speed in overrun, at least this",
+    ),
+    with_display(
+        parameter(
+            "torqueConverter.lockupSpeed",
+            vr::LOCKUP_SPEED,
+            "rad/s",
+            LOCKUP_SPEED_DEFAULT_RPM * RPM_TO_RAD_S,
+            Some(0.0),
+            None,
+            "Turbine speed above which the lock-up clutch engages; it opens 100 rpm below",
+        ),
+        "rpm",
+    ),
     parameter(
         "solver.step",
         vr::SOLVER_STEP,
@@ -754,7 +818,12 @@ mod tests {
 
     #[test]
     fn every_real_parameter_is_bound_or_handled_by_the_model() {
-        let handled = [vr::SOLVER_STEP, vr::INITIAL_SPEED];
+        let handled = [
+            vr::SOLVER_STEP,
+            vr::INITIAL_SPEED,
+            vr::LOCKUP_SPEED_RATIO,
+            vr::LOCKUP_SPEED,
+        ];
         for v in VARIABLES.iter() {
             if v.causality == Causality::Parameter && v.kind == Kind::Real {
                 let bound = crate::parameters::BINDINGS
@@ -763,6 +832,22 @@ mod tests {
                 assert!(bound || handled.contains(&v.value_reference), "{}", v.name);
             }
         }
+    }
+
+    #[test]
+    fn the_seed_converter_has_no_lockup_clutch_by_default() {
+        assert_eq!(
+            VARIABLES[vr::LOCKUP as usize].start,
+            Some(Start::Boolean(false))
+        );
+        assert_eq!(
+            VARIABLES[vr::LOCKUP as usize].name,
+            "torqueConverter.lockup"
+        );
+        assert_eq!(
+            VARIABLES[vr::ENERGY_LOCKUP_LOSS as usize].name,
+            "energy.lockupClutchLoss"
+        );
     }
 
     #[test]

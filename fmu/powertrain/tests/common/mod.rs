@@ -69,6 +69,16 @@ impl Sim {
         self.store.assigned[vr::GEAR_COMMAND as usize] = true;
     }
 
+    pub fn set_boolean(&mut self, value_reference: u32, value: bool) {
+        self.store.boolean[value_reference as usize] = value;
+        self.store.assigned[value_reference as usize] = true;
+    }
+
+    pub fn set_integer(&mut self, value_reference: u32, value: i32) {
+        self.store.integer[value_reference as usize] = value;
+        self.store.assigned[value_reference as usize] = true;
+    }
+
     pub fn get(&self, value_reference: u32) -> f64 {
         self.store.real[value_reference as usize]
     }
