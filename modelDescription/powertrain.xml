@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="powertrain"
-  guid="{654e7bbb-72f0-f6c2-4750-431fd8bf83a1}"
+  guid="{74344682-92c4-f8ac-2b18-ac9363770d66}"
   description="Powertrain plant of a conventional car: SI engine with fuel map, torque converter, 4-speed automatic transmission, differential, wheels with brakes, longitudinal dynamics; energy accounting"
   version="0.1.0"
   generationTool="vehsim"
@@ -310,7 +310,7 @@
       <Real unit="rad/s" displayUnit="rpm" min="0.0" start="628.3185307179587"/>
     </ScalarVariable>
     <!-- 57 -->
-    <ScalarVariable name="engine.idleFuelRate" valueReference="56" description="Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="engine.idleFuelRate" valueReference="56" description="Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque): anchors the zero-torque fuel line at every speed and is the closed-throttle fuel level. Not the fuel of a car standing in gear, whose engine carries the converter&apos;s stall load and burns the map&apos;s fuel at that torque; changes fuel economy" causality="parameter" variability="fixed" initial="exact">
       <Real unit="g/s" min="0.0" start="0.144418"/>
     </ScalarVariable>
     <!-- 58 -->

@@ -654,7 +654,7 @@ pub static VARIABLES: [Variable; vr::COUNT] = [
         0.144418,
         Some(0.0),
         None,
-        "Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque); also the closed-throttle fuel level",
+        "Fuel rate at idle speed and zero torque (default: the fuel map extrapolated to zero torque): anchors the zero-torque fuel line at every speed and is the closed-throttle fuel level. Not the fuel of a car standing in gear, whose engine carries the converter's stall load and burns the map's fuel at that torque; changes fuel economy",
     ),
     Variable {
         initial: Some(Initial::Exact),
