@@ -234,18 +234,42 @@ def _mixed_run_inputs(t):
             "road.grade": 0.0, "road.windSpeed": 0.0}
 
 
-ENERGY = ["energy.fuel", "energy.engine", "energy.engineInertia", "energy.torqueConverterLoss",
-          "energy.transmissionLoss", "energy.differentialLoss", "energy.wheel", "energy.wheelTraction",
-          "energy.brake", "energy.aero", "energy.rolling", "energy.grade", "energy.kinetic"]
+ENERGY = ["energy.fuel", "energy.engine", "energy.engineLoss", "energy.engineInertia", "energy.torqueConverterLoss",
+          "energy.lockupClutchLoss", "energy.transmissionLoss", "energy.differentialLoss", "energy.tireSlipLoss",
+          "energy.wheel", "energy.wheelTraction", "energy.brake", "energy.aero", "energy.rolling", "energy.grade",
+          "energy.kinetic"]
+# The stores (their change counts); every other energy output is cumulative from 0.
+STORED = ("energy.engineInertia", "energy.kinetic")
+# Between the engine's shaft and the tyre's contact patch.
+DRIVELINE_LOSSES = ["energy.torqueConverterLoss", "energy.lockupClutchLoss", "energy.transmissionLoss",
+                    "energy.differentialLoss", "energy.tireSlipLoss"]
+# The wheel's work goes into the car's motion and what resists it.
+ROAD_SIDE = ["energy.aero", "energy.rolling", "energy.grade", "energy.brake"]
+
+# The mixed run with the reference car, with the lock-up clutch fitted (so the converter
+# locks in third), and on a slippery road (so the launch and the braking exceed the grip).
+VARIANTS = {
+    "reference": ({}, []),
+    "lockup": ({"torqueConverter.lockup": True}, ["energy.lockupClutchLoss"]),
+    "low grip": ({"wheel.tireRoadFriction": 0.15}, ["energy.tireSlipLoss"]),
+}
 
 
-@pytest.fixture(scope="module")
-def mixed_run(powertrain_fmu, powertrain_dir):
+@pytest.fixture(scope="module", params=list(VARIANTS))
+def mixed_run(request, powertrain_fmu, powertrain_dir):
+    parameters, _ = VARIANTS[request.param]
     with support.Slave(powertrain_fmu, powertrain_dir) as slave:
-        slave.initialize({"transmission.gearCommand": 1})
+        slave.initialize({"transmission.gearCommand": 1, **parameters})
         trace = step_plant(slave, _mixed_run_inputs, 45.0, STEP,
                            ENERGY + ["engine.fuelMass", "vehicle.speed", "engine.speed"])
+    trace.variant = request.param
     return trace
+
+
+def _final(trace, name):
+    """A cumulative energy at the end of the run, or the change of a store over it."""
+    values = trace[name]
+    return values[-1] - values[0] if name in STORED else values[-1]
 
 
 def _balance(total, parts):
@@ -256,47 +280,49 @@ def _balance(total, parts):
 
 def test_energy_outputs_start_from_zero_and_the_run_uses_every_term(mixed_run):
     for name in ENERGY:
-        if name not in ("energy.engineInertia", "energy.kinetic"):
+        if name not in STORED:
             assert mixed_run[name][0] == 0.0, f"{name} must start at 0"
-    final = {name: mixed_run[name][-1] for name in ENERGY}
-    for name in ["energy.fuel", "energy.engine", "energy.torqueConverterLoss", "energy.transmissionLoss",
-                 "energy.differentialLoss", "energy.wheelTraction", "energy.brake", "energy.aero",
-                 "energy.rolling"]:
-        assert final[name] > 0.0, f"{name} is not used by the run"
+    _, variant_terms = VARIANTS[mixed_run.variant]
+    for name in ["energy.fuel", "energy.engine", "energy.engineLoss", "energy.torqueConverterLoss",
+                 "energy.transmissionLoss", "energy.differentialLoss", "energy.wheelTraction", "energy.brake",
+                 "energy.aero", "energy.rolling", *variant_terms]:
+        assert mixed_run[name][-1] > 0.0, f"{name} is not used by the {mixed_run.variant} run"
     assert mixed_run["energy.grade"].max() > 0.0 and abs(mixed_run["vehicle.speed"][-1]) < 1e-3
+    for name in ENERGY:
+        if name not in STORED and name not in ("energy.engine", "energy.wheel", "energy.grade"):
+            assert np.all(np.diff(mixed_run[name]) >= -1e-9), f"{name} is a loss and must never decrease"
 
 
-def test_fuel_energy_is_fuel_mass_times_heating_value(mixed_run):
+def test_fuel_energy_is_fuel_mass_times_heating_value_and_feeds_engine_work_and_loss(mixed_run):
     fuel_mass_kg = mixed_run["engine.fuelMass"] / 1000.0
     heating_value = mixed_run["energy.fuel"][-1] / fuel_mass_kg[-1]
     assert 40e6 < heating_value < 46e6, f"lower heating value {heating_value:.4g} J/kg is not a gasoline's"
     assert mixed_run["energy.fuel"] == pytest.approx(heating_value * fuel_mass_kg, rel=1e-9, abs=1e-6)
-    efficiency = mixed_run["energy.engine"][-1] / mixed_run["energy.fuel"][-1]
-    assert 0.05 < efficiency < 0.40, f"engine efficiency {efficiency:.3f} over the run is not physical"
+    fuel, engine = mixed_run["energy.fuel"][-1], mixed_run["energy.engine"][-1]
+    assert _balance(fuel, [engine, mixed_run["energy.engineLoss"][-1]]) < 5e-3
+    assert 0.05 < engine / fuel < 0.40, f"engine efficiency {engine / fuel:.3f} over the run is not physical"
 
 
 def test_engine_work_balance(mixed_run):
-    f = {name: mixed_run[name] for name in ENERGY}
-    stored = f["energy.engineInertia"][-1] - f["energy.engineInertia"][0]
-    parts = [f["energy.wheel"][-1], f["energy.torqueConverterLoss"][-1], f["energy.transmissionLoss"][-1],
-             f["energy.differentialLoss"][-1], stored]
-    assert _balance(f["energy.engine"][-1], parts) < 5e-3
+    # Engine work = wheel work + driveline losses + what the engine's inertia stored.
+    parts = [_final(mixed_run, name) for name in ["energy.wheel", *DRIVELINE_LOSSES, "energy.engineInertia"]]
+    assert _balance(_final(mixed_run, "energy.engine"), parts) < 5e-3
 
 
 def test_wheel_work_balance(mixed_run):
-    f = {name: mixed_run[name] for name in ENERGY}
-    kinetic = f["energy.kinetic"][-1] - f["energy.kinetic"][0]
-    parts = [kinetic, f["energy.aero"][-1], f["energy.rolling"][-1], f["energy.grade"][-1], f["energy.brake"][-1]]
-    assert _balance(f["energy.wheel"][-1], parts) < 5e-3
-    assert f["energy.wheelTraction"][-1] >= f["energy.wheel"][-1]
+    # Wheel work = kinetic energy gained + aero + rolling + grade + brakes.
+    parts = [_final(mixed_run, name) for name in ["energy.kinetic", *ROAD_SIDE]]
+    assert _balance(_final(mixed_run, "energy.wheel"), parts) < 5e-3
+    assert mixed_run["energy.wheelTraction"][-1] >= mixed_run["energy.wheel"][-1]
 
 
 def test_balances_hold_at_every_point(mixed_run):
-    f = {name: mixed_run[name] for name in ENERGY}
-    engine_side = (f["energy.wheel"] + f["energy.torqueConverterLoss"] + f["energy.transmissionLoss"]
-                   + f["energy.differentialLoss"] + f["energy.engineInertia"] - f["energy.engineInertia"][0])
-    wheel_side = (f["energy.kinetic"] - f["energy.kinetic"][0] + f["energy.aero"] + f["energy.rolling"]
-                  + f["energy.grade"] + f["energy.brake"])
-    scale = f["energy.fuel"][-1]
-    assert np.abs(f["energy.engine"] - engine_side).max() < 5e-3 * scale
-    assert np.abs(f["energy.wheel"] - wheel_side).max() < 5e-3 * scale
+    def change(name):
+        return mixed_run[name] - mixed_run[name][0]
+
+    engine_side = change("energy.wheel") + sum(change(name) for name in DRIVELINE_LOSSES) + change("energy.engineInertia")
+    wheel_side = change("energy.kinetic") + sum(change(name) for name in ROAD_SIDE)
+    scale = mixed_run["energy.fuel"][-1]
+    assert float(np.abs(change("energy.engine") - engine_side).max()) < 5e-3 * scale
+    assert float(np.abs(change("energy.wheel") - wheel_side).max()) < 5e-3 * scale
+    assert float(np.abs(change("energy.fuel") - change("energy.engine") - change("energy.engineLoss")).max()) < 5e-3 * scale
