@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The test command. From a fresh Debian machine with a Rust toolchain: installs what the tests
-# need (libclang for the bindgen bindings of the FMI headers, the Python test environment),
-# builds and packages the FMUs, then runs every check: formatting, clippy, the Rust tests and
-# the fmpy tests. A failing setup or build stops at once; the checks all run, and the last line
+# need (libclang for the bindgen bindings of the FMI headers, valgrind for the memcheck test of
+# the FMUs, the Python test environment), builds and packages the FMUs, then runs every check:
+# formatting, clippy, the Rust tests and the fmpy tests. A failing setup or build stops at once; the checks all run, and the last line
 # says which failed.
 set -euo pipefail
 
@@ -23,7 +23,7 @@ section() {
 
 # Debian packages the build needs; installed only when missing (needs root, as on CI).
 install_system_packages() {
-    local wanted=(libclang-dev)
+    local wanted=(libclang-dev valgrind)
     python3 -c 'import ensurepip, venv' 2>/dev/null || wanted+=(python3-venv)
     local missing=() package
     for package in "${wanted[@]}"; do
