@@ -2,8 +2,8 @@
 # The test command. From a fresh Debian machine with a Rust toolchain: installs what the tests
 # need (libclang for the bindgen bindings of the FMI headers, valgrind for the memcheck test of
 # the FMUs, the Python test environment), builds and packages the FMUs, then runs every check:
-# formatting, clippy, the Rust tests and the fmpy tests. A failing setup or build stops at once; the checks all run, and the last line
-# says which failed.
+# formatting, clippy, the Rust tests and the fmpy tests. A failing setup or build stops at once;
+# the checks all run, and the last line says which failed.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
