@@ -288,9 +288,15 @@ def test_energy_outputs_start_from_zero_and_the_run_uses_every_term(mixed_run):
                  "energy.aero", "energy.rolling", *variant_terms]:
         assert mixed_run[name][-1] > 0.0, f"{name} is not used by the {mixed_run.variant} run"
     assert mixed_run["energy.grade"].max() > 0.0 and abs(mixed_run["vehicle.speed"][-1]) < 1e-3
+    time = mixed_run["time"]
     for name in ENERGY:
         if name not in STORED and name not in ("energy.engine", "energy.wheel", "energy.grade"):
-            assert np.all(np.diff(mixed_run[name]) >= -1e-9), f"{name} is a loss and must never decrease"
+            steps = np.diff(mixed_run[name])
+            worst = int(np.argmin(steps))
+            assert steps[worst] >= -1e-9, (
+                f"{name} is dissipated and must never decrease; it falls by {-steps[worst]:.1f} J "
+                f"at {time[worst]:.2f} s, by {-steps[steps < 0].sum():.1f} J in all"
+            )
 
 
 def test_fuel_energy_is_fuel_mass_times_heating_value_and_feeds_engine_work_and_loss(mixed_run):
