@@ -9,6 +9,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 
 use crate::cycle::{Cursor, Cycle, CycleStatistics};
+use crate::forward_backward::{ForwardBackward, WheelEnergy};
 use crate::recording::Recording;
 
 /// Gasoline density used to turn fuel mass into volume, kg/L: the figure the seed report's
@@ -72,6 +73,11 @@ pub struct Summary {
     pub trace: TraceStatistics,
     /// When the energies were recorded.
     pub energy: Option<EnergyBalance>,
+    /// The wheel energy split as the backward model splits it, when the energies were recorded.
+    pub wheel_energy: Option<WheelEnergy>,
+    /// The backward model over the same part of the cycle, and how the run compares with it
+    /// (set by [`Summary::compare_with_backward`]).
+    pub backward: Option<ForwardBackward>,
     /// Gear changes of `powertrain.transmission.gear`, when recorded.
     pub shifts: Option<usize>,
     pub wall_time_s: f64,
@@ -153,6 +159,7 @@ impl Summary {
             .iter()
             .find(|(name, _)| name.eq_ignore_ascii_case(&cycle.name))
             .map(|&(_, km_per_l)| km_per_l);
+        let energy = EnergyBalance::new(recording);
         Ok(Summary {
             cycle: cycle.name.clone(),
             duration_s,
@@ -169,7 +176,9 @@ impl Summary {
             fuel_economy_mpg: economy.mpg,
             seed_published_km_per_l: seed,
             trace: TraceStatistics::new(time, speed, cycle),
-            energy: EnergyBalance::new(recording),
+            wheel_energy: WheelEnergy::from_balance(energy.as_ref()),
+            backward: None,
+            energy,
             shifts: recording.column(GEAR).map(count_changes),
             wall_time_s: info.wall_time_s,
             cycle_statistics,
@@ -264,6 +273,11 @@ impl Summary {
                         r.identity, r.residual_j, r.relative
                     ),
                 );
+            }
+        }
+        if let (Some(forward), Some(backward)) = (&self.wheel_energy, &self.backward) {
+            for (label, value) in backward.table_lines(forward) {
+                line(&label, value);
             }
         }
         let rate = self.steps as f64 / self.wall_time_s.max(1e-12);

@@ -38,7 +38,7 @@ pub struct Cli {
 pub enum Command {
     /// Run the whole car (cycle → driver → powertrain → driver) over a drive cycle: prints a
     /// summary and writes result.csv and summary.json, the figures, the backward model of the
-    /// cycle and report.html.
+    /// cycle and report.html. Several cycles (`--cycle udds,hwfet`) are run and compared.
     Run(RunArgs),
     /// List the bundled drive cycles with their statistics.
     Cycles,
@@ -60,6 +60,8 @@ pub enum Command {
         /// A run folder (with summary.json).
         dir: PathBuf,
     },
+    /// Drive cycles from logged trips: `vehsim cycle build`.
+    Cycle(crate::cycle_build::command::CycleArgs),
 }
 
 #[derive(Debug, Args)]
@@ -87,11 +89,13 @@ pub struct CompareArgs {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// A bundled cycle (see `vehsim cycles`) or a CSV file `time_s,speed_mps[,grade]`. Without
-    /// it, a menu is shown when run from a terminal.
-    #[arg(long, value_name = "NAME|PATH")]
+    /// A bundled cycle (see `vehsim cycles`) or a CSV file `time_s,speed_mps[,grade]`, or a
+    /// comma-separated list of them (e.g. `udds,hwfet`): each is run, then all are compared.
+    /// Without it, a menu is shown when run from a terminal.
+    #[arg(long, value_name = "NAME|PATH[,...]")]
     pub cycle: Option<String>,
-    /// Output folder [default: out/<cycle>].
+    /// Output folder [default: out/<cycle>]; with several cycles, the root of their folders
+    /// `<DIR>/<cycle>/` and of the comparison `<DIR>/compare/` [default: out].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Communication step, s.
@@ -186,19 +190,87 @@ pub fn execute(cli: Cli) -> Result<()> {
             println!("wrote {}", report::write_run_report(&dir)?.display());
             Ok(())
         }
+        Command::Cycle(args) => crate::cycle_build::command::execute(&args),
     }
 }
 
-/// `vehsim run`.
+/// `vehsim run`: one cycle into `--out` (default `out/<cycle>`), or a comma-separated list of
+/// cycles, each into `<out>/<cycle>/` (default root `out`), then compared into `<out>/compare/`.
 pub fn run(args: &RunArgs) -> Result<()> {
-    let cycle = match &args.cycle {
-        Some(name) => Cycle::load(name)?,
-        None if std::io::stdin().is_terminal() => choose_cycle()?,
+    let mut cycles = match &args.cycle {
+        Some(names) => cycle_list(names)?,
+        None if std::io::stdin().is_terminal() => vec![choose_cycle()?],
         None => bail!(
             "no --cycle given (bundled cycles: {}; or a CSV file)",
             Cycle::bundled_names().collect::<Vec<_>>().join(", ")
         ),
     };
+    if cycles.len() == 1 {
+        let cycle = cycles.remove(0);
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| Path::new("out").join(&cycle.name));
+        return run_cycle(args, cycle, &out);
+    }
+    let root = args.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+    let mut dirs = Vec::with_capacity(cycles.len());
+    for cycle in cycles {
+        let (name, dir) = (cycle.name.clone(), root.join(&cycle.name));
+        run_cycle(args, cycle, &dir).with_context(|| format!("cycle `{name}`"))?;
+        dirs.push(dir);
+    }
+    let compare_dir = root.join("compare");
+    if args.no_plots {
+        let runs = dirs
+            .iter()
+            .map(|d| compare::Run::load(d))
+            .collect::<Result<Vec<_>>>()?;
+        if !args.quiet {
+            println!("vehsim compare");
+            print!("{}", compare::table(&runs));
+        }
+        return Ok(());
+    }
+    let comparison = compare::compare(&dirs, &compare_dir)?;
+    for note in &comparison.notes {
+        eprintln!("warning: not in the figure: {note}");
+    }
+    if !args.quiet {
+        println!("vehsim compare");
+        print!("{}", comparison.table);
+        if let Some(figure) = &comparison.figure {
+            println!("wrote {}, {}", figure.svg.display(), figure.png.display());
+        }
+    }
+    Ok(())
+}
+
+/// The cycles of `--cycle`: one name or file, or a comma-separated list of them (a file whose
+/// name has a comma is taken whole), each name once.
+fn cycle_list(names: &str) -> Result<Vec<Cycle>> {
+    if !names.contains(',') || Path::new(names).is_file() {
+        return Ok(vec![Cycle::load(names)?]);
+    }
+    let mut cycles: Vec<Cycle> = Vec::new();
+    for name in names.split(',').map(str::trim) {
+        if name.is_empty() {
+            bail!("--cycle `{names}`: an empty name in the list");
+        }
+        let cycle = Cycle::load(name)?;
+        if cycles.iter().any(|c| c.name == cycle.name) {
+            bail!(
+                "--cycle `{names}`: `{}` is listed twice (each cycle runs into its own folder)",
+                cycle.name
+            );
+        }
+        cycles.push(cycle);
+    }
+    Ok(cycles)
+}
+
+/// One run of the car over `cycle`, its results written into `out`.
+fn run_cycle(args: &RunArgs, cycle: Cycle, out: &Path) -> Result<()> {
     let mut setup = CarSetup::new(cycle);
     setup.step_s = args.step;
     setup.stop_s = args.stop;
@@ -212,10 +284,6 @@ pub fn run(args: &RunArgs) -> Result<()> {
         .collect::<Result<_>>()?;
     // Refuse a bad time grid before loading anything.
     let experiment = setup.experiment()?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(&setup.cycle.name));
     let fmus = CarFmus::load(&FmuSource {
         directory: args.fmu_dir.clone(),
         powertrain: args.powertrain_fmu.clone(),
@@ -232,7 +300,7 @@ pub fn run(args: &RunArgs) -> Result<()> {
                 return Err(e);
             }
             // Keep what was computed: the rows up to the failure help to see why.
-            std::fs::create_dir_all(&out)
+            std::fs::create_dir_all(out)
                 .with_context(|| format!("cannot create {}", out.display()))?;
             failure.recording.write_csv(&result_csv)?;
             let last = failure.recording.time.last().copied().unwrap_or(0.0);
@@ -252,8 +320,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
             None => "built-in reference vehicle".to_owned(),
         },
     };
-    let summary = Summary::new(&finished.recording, &setup.cycle, &info)?;
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut summary = Summary::new(&finished.recording, &setup.cycle, &info)?;
+    // The backward model of the same car body (`--param` body overrides included) over the
+    // part of the cycle the run drove.
+    let mut vehicle = load_vehicle(setup.vehicle_file.as_deref())?;
+    for (name, value) in &setup.parameters {
+        backward::apply_parameter(&mut vehicle.body, name, value)?;
+    }
+    let driven = match setup.stop_s {
+        Some(stop) => backward::until(&setup.cycle, stop)?,
+        None => setup.cycle.clone(),
+    };
+    let model = backward::compute(&driven, &vehicle.body)?;
+    summary.compare_with_backward(&finished.recording, &driven, &vehicle.body, &model.result)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     finished.recording.write_csv(&result_csv)?;
     let summary_json = out.join("summary.json");
     let json = serde_json::to_string_pretty(&summary)?;
@@ -270,28 +350,25 @@ pub fn run(args: &RunArgs) -> Result<()> {
             w = LABEL_WIDTH
         );
     }
-    let extras = write_run_results(args, &setup, &finished.recording, &out)?;
+    let extras = write_run_results(args, &finished.recording, &vehicle, &model, out)?;
     if !args.quiet {
         println!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
     }
     Ok(())
 }
 
-/// After a run: its figures (unless `--no-plots`), the backward model of its cycle for the same
-/// car body (`--param` body overrides included) and report.html. Returns the files written.
+/// After a run: its figures (unless `--no-plots`), the backward model of its cycle and
+/// report.html. Returns the files written.
 fn write_run_results(
     args: &RunArgs,
-    setup: &CarSetup,
     recording: &Recording,
+    vehicle: &VehicleData,
+    model: &backward::Backward,
     out: &Path,
 ) -> Result<Vec<String>> {
-    let mut vehicle = load_vehicle(setup.vehicle_file.as_deref())?;
-    for (name, value) in &setup.parameters {
-        backward::apply_parameter(&mut vehicle.body, name, value)?;
-    }
     let mut written = Vec::new();
     if !args.no_plots {
-        let figures = plots::write_run_plots(recording, &vehicle, out)?;
+        let figures = plots::write_run_plots(recording, vehicle, out)?;
         for skipped in &figures.skipped {
             eprintln!(
                 "warning: figure {} not drawn: {}",
@@ -300,13 +377,7 @@ fn write_run_results(
         }
         written.extend(figures.written.iter().map(|f| f.name.clone() + ".svg/.png"));
     }
-    // The part of the cycle the run drove.
-    let driven = match setup.stop_s {
-        Some(stop) => backward::until(&setup.cycle, stop)?,
-        None => setup.cycle.clone(),
-    };
-    let model = backward::compute(&driven, &vehicle.body)?;
-    let files = backward::write_outputs(&model, out, !args.no_plots)?;
+    let files = backward::write_outputs(model, out, !args.no_plots)?;
     written.push(file_name(&files.json));
     written.push(file_name(&files.csv));
     if files.figure.is_some() {

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod cosim;
 pub mod cycle;
 pub mod fmi;
+pub mod forward_backward;
 pub mod plots;
 pub mod recording;
 pub mod report;

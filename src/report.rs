@@ -184,6 +184,7 @@ pub fn render(input: &ReportInput) -> Result<String> {
     if let Some(b) = input.backward {
         backward_section(&mut html, b);
     }
+    html.push_str(&crate::forward_backward::html_section(input.summary));
 
     if !input.figures.is_empty() {
         html.push_str("<h2 id=\"figures\">Figures</h2>\n");
