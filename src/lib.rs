@@ -7,6 +7,7 @@ pub mod cli;
 pub mod compare;
 pub mod cosim;
 pub mod cycle;
+pub mod cycle_build;
 pub mod fmi;
 pub mod forward_backward;
 pub mod plots;
