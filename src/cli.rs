@@ -89,6 +89,12 @@ pub struct CompareArgs {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
+    /// A system file (TOML, e.g. docs/systems/car.toml) to run instead of the built-in car.
+    #[arg(value_name = "SYSTEM", conflicts_with_all = SYSTEM_CONFLICTS)]
+    pub system: Option<PathBuf>,
+    /// The same as the positional SYSTEM.
+    #[arg(long = "system", value_name = "FILE", conflicts_with_all = SYSTEM_CONFLICTS)]
+    pub system_file: Option<PathBuf>,
     /// A bundled cycle (see `vehsim cycles`) or a CSV file `time_s,speed_mps[,grade]`, or a
     /// comma-separated list of them (e.g. `udds,hwfet`): each is run, then all are compared.
     /// Without it, a menu is shown when run from a terminal.
@@ -134,6 +140,20 @@ pub struct RunArgs {
     #[arg(long)]
     pub no_plots: bool,
 }
+
+/// What a system file describes itself, so these options do not go with it.
+const SYSTEM_CONFLICTS: [&str; 10] = [
+    "cycle",
+    "step",
+    "stop",
+    "output_interval",
+    "vehicle",
+    "params",
+    "record",
+    "fmu_dir",
+    "powertrain_fmu",
+    "driver_fmu",
+];
 
 /// The whole program: parse the arguments, run, and turn any error into one line on stderr.
 pub fn main() -> ExitCode {
@@ -197,6 +217,12 @@ pub fn execute(cli: Cli) -> Result<()> {
 /// `vehsim run`: one cycle into `--out` (default `out/<cycle>`), or a comma-separated list of
 /// cycles, each into `<out>/<cycle>/` (default root `out`), then compared into `<out>/compare/`.
 pub fn run(args: &RunArgs) -> Result<()> {
+    if let Some(file) = args.system.as_ref().or(args.system_file.as_ref()) {
+        if args.system.is_some() && args.system_file.is_some() {
+            bail!("give the system file once: as SYSTEM or as --system");
+        }
+        return run_system(args, file);
+    }
     let mut cycles = match &args.cycle {
         Some(names) => cycle_list(names)?,
         None if std::io::stdin().is_terminal() => vec![choose_cycle()?],
@@ -289,52 +315,88 @@ fn run_cycle(args: &RunArgs, cycle: Cycle, out: &Path) -> Result<()> {
         powertrain: args.powertrain_fmu.clone(),
         driver: args.driver_fmu.clone(),
     })?;
-    let result_csv = out.join("result.csv");
     let finished = match car::run(&fmus, &setup) {
         Ok(finished) => finished,
-        Err(e) => {
-            let Some(failure) = e.downcast_ref::<RunError>() else {
-                return Err(e);
-            };
-            if failure.recording.is_empty() {
-                return Err(e);
-            }
-            // Keep what was computed: the rows up to the failure help to see why.
-            std::fs::create_dir_all(out)
-                .with_context(|| format!("cannot create {}", out.display()))?;
-            failure.recording.write_csv(&result_csv)?;
-            let last = failure.recording.time.last().copied().unwrap_or(0.0);
-            return Err(e.context(format!(
-                "the run stopped (rows up to t = {last} s are in {})",
-                result_csv.display()
-            )));
-        }
+        Err(e) => return Err(keep_rows_of_failed_run(e, out)),
     };
+    let run = CarRunResults {
+        recording: &finished.recording,
+        experiment: &experiment,
+        wall_time_s: finished.wall_time_s,
+        cycle: &setup.cycle,
+        vehicle_file: setup.vehicle_file.as_deref(),
+        parameters: &setup.parameters,
+        stop_s: setup.stop_s,
+    };
+    write_car_run(args, &run, out)
+}
+
+/// A failed run's error; the rows recorded before the failure (if any) are written to
+/// `<out>/result.csv`, as they help to see why.
+fn keep_rows_of_failed_run(e: anyhow::Error, out: &Path) -> anyhow::Error {
+    let Some(failure) = e.downcast_ref::<RunError>() else {
+        return e;
+    };
+    if failure.recording.is_empty() {
+        return e;
+    }
+    let result_csv = out.join("result.csv");
+    let written = std::fs::create_dir_all(out)
+        .with_context(|| format!("cannot create {}", out.display()))
+        .and_then(|()| failure.recording.write_csv(&result_csv));
+    if let Err(write_error) = written {
+        return e.context(format!(
+            "(the rows before the failure not kept: {write_error:#})"
+        ));
+    }
+    let last = failure.recording.time.last().copied().unwrap_or(0.0);
+    e.context(format!(
+        "the run stopped (rows up to t = {last} s are in {})",
+        result_csv.display()
+    ))
+}
+
+/// A finished run of the car (the built-in system or a system file with its signals).
+struct CarRunResults<'a> {
+    recording: &'a Recording,
+    experiment: &'a crate::cosim::Experiment,
+    wall_time_s: f64,
+    cycle: &'a Cycle,
+    vehicle_file: Option<&'a Path>,
+    parameters: &'a [(String, String)],
+    /// The stop time asked for, if not the cycle's end.
+    stop_s: Option<f64>,
+}
+
+/// Write a car run's result.csv, summary.json, figures, backward model and report into `out`.
+fn write_car_run(args: &RunArgs, run: &CarRunResults, out: &Path) -> Result<()> {
+    let result_csv = out.join("result.csv");
+    let experiment = run.experiment;
     let info = RunInfo {
         step_s: experiment.step(),
         stop_time_s: experiment.stop(),
         steps: experiment.steps(),
-        wall_time_s: finished.wall_time_s,
-        vehicle: match &setup.vehicle_file {
+        wall_time_s: run.wall_time_s,
+        vehicle: match run.vehicle_file {
             Some(file) => file.display().to_string(),
             None => "built-in reference vehicle".to_owned(),
         },
     };
-    let mut summary = Summary::new(&finished.recording, &setup.cycle, &info)?;
+    let mut summary = Summary::new(run.recording, run.cycle, &info)?;
     // The backward model of the same car body (`--param` body overrides included) over the
     // part of the cycle the run drove.
-    let mut vehicle = load_vehicle(setup.vehicle_file.as_deref())?;
-    for (name, value) in &setup.parameters {
+    let mut vehicle = load_vehicle(run.vehicle_file)?;
+    for (name, value) in run.parameters {
         backward::apply_parameter(&mut vehicle.body, name, value)?;
     }
-    let driven = match setup.stop_s {
-        Some(stop) => backward::until(&setup.cycle, stop)?,
-        None => setup.cycle.clone(),
+    let driven = match run.stop_s {
+        Some(stop) => backward::until(run.cycle, stop)?,
+        None => run.cycle.clone(),
     };
     let model = backward::compute(&driven, &vehicle.body)?;
-    summary.compare_with_backward(&finished.recording, &driven, &vehicle.body, &model.result)?;
+    summary.compare_with_backward(run.recording, &driven, &vehicle.body, &model.result)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    finished.recording.write_csv(&result_csv)?;
+    run.recording.write_csv(&result_csv)?;
     let summary_json = out.join("summary.json");
     let json = serde_json::to_string_pretty(&summary)?;
     std::fs::write(&summary_json, json + "\n")
@@ -350,9 +412,63 @@ fn run_cycle(args: &RunArgs, cycle: Cycle, out: &Path) -> Result<()> {
             w = LABEL_WIDTH
         );
     }
-    let extras = write_run_results(args, &finished.recording, &vehicle, &model, out)?;
+    let extras = write_run_results(args, run.recording, &vehicle, &model, out)?;
     if !args.quiet {
         println!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
+    }
+    Ok(())
+}
+
+/// `vehsim run SYSTEM`: a system file. The car's outputs (summary, figures, report) when it
+/// has the car's signals (a cycle source `cycle` and the recorded
+/// [`car::SUMMARY_VARIABLES`]), else result.csv alone.
+fn run_system(args: &RunArgs, file: &Path) -> Result<()> {
+    let loaded = crate::cosim::system_file::load(file, false)?;
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(stem));
+    let names = loaded.system.recorded_names();
+    let clock = std::time::Instant::now();
+    let recording = match loaded.system.run(&loaded.experiment) {
+        Ok(recording) => recording,
+        Err(e) => return Err(keep_rows_of_failed_run(anyhow::Error::new(*e), &out)),
+    };
+    let wall_time_s = clock.elapsed().as_secs_f64();
+    let has_car_signals = car::SUMMARY_VARIABLES
+        .iter()
+        .all(|v| names.iter().any(|n| n == v));
+    if let Some((_, cycle)) = loaded
+        .cycle
+        .as_ref()
+        .filter(|(n, _)| n == "cycle" && has_car_signals)
+    {
+        let stop = loaded.experiment.stop();
+        let run = CarRunResults {
+            recording: &recording,
+            experiment: &loaded.experiment,
+            wall_time_s,
+            cycle,
+            vehicle_file: loaded.vehicle_file.as_deref(),
+            parameters: &loaded.parameters,
+            stop_s: (stop < cycle.end_s() - loaded.experiment.step()).then_some(stop),
+        };
+        return write_car_run(args, &run, &out);
+    }
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let result_csv = out.join("result.csv");
+    recording.write_csv(&result_csv)?;
+    if !args.quiet {
+        println!(
+            "vehsim run: {} ({} steps of {} s in {wall_time_s:.3} s); wrote {}",
+            file.display(),
+            loaded.experiment.steps(),
+            loaded.experiment.step(),
+            result_csv.display()
+        );
     }
     Ok(())
 }

@@ -63,6 +63,7 @@ pub mod fmu;
 pub mod names;
 pub mod source;
 pub mod system;
+pub mod system_file;
 
 #[cfg(test)]
 mod tests;
@@ -73,4 +74,6 @@ pub use component::{
 };
 pub use fmu::FmuComponent;
 pub use source::CycleSource;
-pub use system::{CosimError, Experiment, RunError, STEP_COUNT_TOLERANCE, System, VariableRef};
+pub use system::{
+    CosimError, Coupling, Experiment, RunError, STEP_COUNT_TOLERANCE, System, VariableRef,
+};

@@ -181,6 +181,17 @@ struct Connection {
     to: VariableRef,
 }
 
+/// How the stepped components exchange values within a step.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Coupling {
+    /// Gauss-Seidel: the stepped components step one after the other, each from the latest
+    /// outputs, in the order given (component names; every stepped component once), or by
+    /// default in the order they were added.
+    GaussSeidel { order: Option<Vec<String>> },
+    /// Jacobi: every stepped component gets its inputs from the outputs at `t_n`, then all step.
+    Jacobi,
+}
+
 /// Components, connections, start values and recorded variables. Variables are named
 /// `<component>.<variable>`: a component's name has no dot, its variables' names may.
 #[derive(Default)]
@@ -189,6 +200,7 @@ pub struct System {
     connections: Vec<Connection>,
     start_values: Vec<(VariableRef, Value)>,
     recorded: Vec<VariableRef>,
+    coupling: Option<Coupling>,
 }
 
 impl System {
@@ -359,6 +371,52 @@ impl System {
         Ok(())
     }
 
+    /// Choose the coupling (by default Gauss-Seidel in the order the components were added). A
+    /// Gauss-Seidel order must name every stepped component once, and nothing else.
+    pub fn set_coupling(&mut self, coupling: Coupling) -> Result<(), CosimError> {
+        if let Coupling::GaussSeidel { order: Some(order) } = &coupling {
+            self.stepping_order(order)?;
+        }
+        self.coupling = Some(coupling);
+        Ok(())
+    }
+
+    /// The component indices of a Gauss-Seidel `order`, checked.
+    fn stepping_order(&self, order: &[String]) -> Result<Vec<usize>, CosimError> {
+        let stepped: Vec<&str> = self
+            .components
+            .iter()
+            .filter(|c| c.role() == Role::Stepped)
+            .map(|c| c.name())
+            .collect();
+        let mut indices = Vec::with_capacity(order.len());
+        for name in order {
+            let Some(index) = self.component_index(name) else {
+                return Err(config(format!(
+                    "the stepping order names `{name}`, which is not a component{}",
+                    did_you_mean(name, self.component_names())
+                )));
+            };
+            if self.components[index].role() != Role::Stepped {
+                return Err(config(format!(
+                    "the stepping order names `{name}`, a source (sources are evaluated at \
+                     each communication point and take no place in the order)"
+                )));
+            }
+            if indices.contains(&index) {
+                return Err(config(format!("the stepping order names `{name}` twice")));
+            }
+            indices.push(index);
+        }
+        if let Some(missing) = stepped.iter().find(|n| !order.iter().any(|o| o == *n)) {
+            return Err(config(format!(
+                "the stepping order leaves out `{missing}` (it must list {})",
+                stepped.join(", ")
+            )));
+        }
+        Ok(indices)
+    }
+
     /// Names of the recorded variables, in column order.
     pub fn recorded_names(&self) -> Vec<String> {
         self.recorded
@@ -425,6 +483,7 @@ struct Run {
     /// Stepped components in Gauss-Seidel order, and the sources.
     stepped: Vec<usize>,
     sources: Vec<usize>,
+    jacobi: bool,
     row: Vec<f64>,
 }
 
@@ -471,7 +530,12 @@ impl Run {
                 slot,
             });
         }
-        let (sources, stepped) = (0..n).partition(|&i| system.components[i].role() == Role::Source);
+        let (sources, mut stepped): (Vec<usize>, Vec<usize>) =
+            (0..n).partition(|&i| system.components[i].role() == Role::Source);
+        let jacobi = system.coupling == Some(Coupling::Jacobi);
+        if let Some(Coupling::GaussSeidel { order: Some(order) }) = &system.coupling {
+            stepped = system.stepping_order(order)?;
+        }
         Ok(Run {
             inputs: set_lists.iter().map(Values::for_exchange).collect(),
             outputs: get_lists.iter().map(Values::for_exchange).collect(),
@@ -484,6 +548,7 @@ impl Run {
             columns,
             stepped,
             sources,
+            jacobi,
         })
     }
 
@@ -557,12 +622,27 @@ impl Run {
         for n in 0..experiment.steps() {
             let time = experiment.time(n);
             // Sources already hold their values at `time` (evaluated at the end of the last step).
-            for k in 0..self.stepped.len() {
-                let c = self.stepped[k];
-                self.feed(c, time)?;
-                let result = self.components[c].do_step(time, step);
-                result.map_err(self.fail(c, time))?;
-                self.read(c, time + step)?;
+            if self.jacobi {
+                // Every input from the outputs at `time` before anything steps.
+                for k in 0..self.stepped.len() {
+                    self.feed(self.stepped[k], time)?;
+                }
+                for k in 0..self.stepped.len() {
+                    let c = self.stepped[k];
+                    let result = self.components[c].do_step(time, step);
+                    result.map_err(self.fail(c, time))?;
+                }
+                for k in 0..self.stepped.len() {
+                    self.read(self.stepped[k], time + step)?;
+                }
+            } else {
+                for k in 0..self.stepped.len() {
+                    let c = self.stepped[k];
+                    self.feed(c, time)?;
+                    let result = self.components[c].do_step(time, step);
+                    result.map_err(self.fail(c, time))?;
+                    self.read(c, time + step)?;
+                }
             }
             let next = experiment.time(n + 1);
             self.sources_at(next)?;

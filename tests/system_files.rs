@@ -1,0 +1,211 @@
+//! System files: the shipped example of the built-in car gives bit-identical results to
+//! `vehsim run --cycle udds`; the coupling can be chosen (Gauss-Seidel in either order, Jacobi)
+//! and changes the delays, not the car; bad files are refused naming the line.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+use vehsim::analysis::epa_violation_s;
+use vehsim::cosim::system_file;
+use vehsim::cycle::Cycle;
+use vehsim::recording::Recording;
+
+const CAR_TOML: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/systems/car.toml");
+
+fn vehsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehsim"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("vehsim runs")
+}
+
+fn succeeds(args: &[&str]) {
+    let out = vehsim(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn last(recording: &Recording, name: &str) -> f64 {
+    *recording.require(name).unwrap().last().unwrap()
+}
+
+#[test]
+fn the_example_car_system_file_gives_the_built_in_cars_results_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (by_cycle, by_file) = (dir.path().join("cycle"), dir.path().join("file"));
+    let (a, b) = (by_cycle.to_str().unwrap(), by_file.to_str().unwrap());
+    succeeds(&["run", "--cycle", "udds", "--out", a, "--no-plots", "-q"]);
+    succeeds(&["run", CAR_TOML, "--out", b, "--no-plots", "-q"]);
+    let builtin = Recording::read_csv(&by_cycle.join("result.csv")).unwrap();
+    let from_file = Recording::read_csv(&by_file.join("result.csv")).unwrap();
+    assert_eq!(builtin.time, from_file.time);
+    for name in [
+        "powertrain.engine.fuelMass",
+        "powertrain.vehicle.distance",
+        "powertrain.vehicle.speed",
+        "driver.transmission.gearCommand",
+    ] {
+        assert_eq!(
+            builtin.require(name).unwrap(),
+            from_file.require(name).unwrap(),
+            "{name}"
+        );
+    }
+    // The same summary, apart from the wall-clock time.
+    let summary = |dir: &Path| {
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+        json.as_object_mut()
+            .unwrap()
+            .retain(|k, _| !k.contains("wall"));
+        json
+    };
+    let (x, y) = (summary(&by_cycle), summary(&by_file));
+    assert_eq!(x["fuel_mass_g"], y["fuel_mass_g"]);
+    assert!(x["fuel_mass_g"].as_f64().unwrap() > 100.0);
+    assert!(by_file.join("report.html").is_file());
+    // `--system FILE` is the same as the positional argument.
+    let by_flag = dir.path().join("flag");
+    succeeds(&[
+        "run",
+        "--system",
+        CAR_TOML,
+        "--out",
+        by_flag.to_str().unwrap(),
+        "--no-plots",
+        "-q",
+    ]);
+    let flagged = Recording::read_csv(&by_flag.join("result.csv")).unwrap();
+    assert_eq!(
+        last(&flagged, "powertrain.engine.fuelMass"),
+        last(&builtin, "powertrain.engine.fuelMass")
+    );
+}
+
+/// The car's system file with `coupling` lines in place of the Gauss-Seidel ones, stopping at
+/// `stop` s.
+fn car_with(coupling: &str, stop: f64) -> String {
+    let text = std::fs::read_to_string(CAR_TOML).unwrap();
+    let text = text
+        .replace(
+            "coupling = \"gauss-seidel\"          # or \"jacobi\" (then no `order`)\n",
+            "",
+        )
+        .replace(
+            "order = [\"driver\", \"powertrain\"]   # the stepping order of Gauss-Seidel\n",
+            "",
+        );
+    assert!(!text.contains("coupling ="), "the example changed");
+    let record = "record = [\"powertrain.vehicle.speed\", \"powertrain.vehicle.distance\", \
+                  \"powertrain.engine.fuelMass\", \"driver.engine.torqueCommand\", \
+                  \"powertrain.engine.torqueCommand\", \"driver.vehicle.speed\"]";
+    format!("{coupling}\nstop = {stop:?}\n{record}\n{text}")
+}
+
+fn run_text(text: &str) -> Recording {
+    let loaded = system_file::build("car.toml", text, Path::new("."), false).unwrap();
+    loaded.system.run(&loaded.experiment).unwrap()
+}
+
+#[test]
+fn each_coupling_follows_the_cycle_and_adds_its_own_delay() {
+    let udds = Cycle::load("udds").unwrap();
+    let stop = 300.0;
+    let driver_first = run_text(&car_with(
+        "coupling = \"gauss-seidel\"\norder = [\"driver\", \"powertrain\"]",
+        stop,
+    ));
+    let plant_first = run_text(&car_with(
+        "coupling = \"gauss-seidel\"\norder = [\"powertrain\", \"driver\"]",
+        stop,
+    ));
+    let jacobi = run_text(&car_with("coupling = \"jacobi\"", stop));
+    let speed = "powertrain.vehicle.speed";
+    let command = "driver.engine.torqueCommand";
+    let torque_in = "powertrain.engine.torqueCommand";
+    for (label, r) in [
+        ("driver first", &driver_first),
+        ("plant first", &plant_first),
+        ("jacobi", &jacobi),
+    ] {
+        let violation = epa_violation_s(&r.time, r.require(speed).unwrap(), &udds);
+        assert_eq!(
+            violation, 0.0,
+            "{label}: {violation} s outside the EPA band"
+        );
+        assert_eq!(*r.time.last().unwrap(), stop);
+        assert!(last(r, "powertrain.vehicle.distance") > 1000.0, "{label}");
+    }
+    // The couplings differ in when the driver sees the plant, so the runs differ, but a step
+    // of 0.01 s is short against the car's dynamics: the fuel within 1 %.
+    let fuel = |r: &Recording| last(r, "powertrain.engine.fuelMass");
+    assert_ne!(fuel(&driver_first), fuel(&jacobi));
+    assert_ne!(fuel(&driver_first), fuel(&plant_first));
+    for r in [&plant_first, &jacobi] {
+        let relative = (fuel(r) / fuel(&driver_first) - 1.0).abs();
+        assert!(relative < 0.01, "{relative}");
+    }
+    // What the plant applies over step n (its input, recorded at row n+1) against the driver's
+    // command computed in step n (row n+1) and in step n-1 (row n).
+    for (label, r, delay_steps) in [
+        ("driver first", &driver_first, 0),
+        ("plant first", &plant_first, 1),
+        ("jacobi", &jacobi, 1),
+    ] {
+        let (cmd, input) = (r.require(command).unwrap(), r.require(torque_in).unwrap());
+        for i in 1..cmd.len() - 1 {
+            assert_eq!(input[i + 1], cmd[i + 1 - delay_steps], "{label}, row {i}");
+        }
+        assert!(
+            cmd.windows(2).filter(|w| w[0] != w[1]).count() > 1000,
+            "{label}"
+        );
+    }
+    // What the driver sees of the plant: plant first, the speed of the same step.
+    let driver_sees = "driver.vehicle.speed";
+    for (label, r, delay_steps) in [
+        ("driver first", &driver_first, 1),
+        ("plant first", &plant_first, 0),
+        ("jacobi", &jacobi, 1),
+    ] {
+        let (seen, actual) = (r.require(driver_sees).unwrap(), r.require(speed).unwrap());
+        for i in 1..seen.len() - 1 {
+            assert_eq!(seen[i + 1], actual[i + 1 - delay_steps], "{label}, row {i}");
+        }
+    }
+}
+
+#[test]
+fn a_bad_system_file_is_refused_naming_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bad.toml");
+    let text = std::fs::read_to_string(CAR_TOML).unwrap().replace(
+        "to = \"powertrain.road.grade\"",
+        "to = \"powertrain.road.grad\"",
+    );
+    std::fs::write(&file, &text).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.contains("road.grad\""))
+        .unwrap();
+    let out = vehsim(&["run", file.to_str().unwrap(), "--no-plots"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    // The error names the connection's line (the `[[connection]]` header, a line or two above).
+    assert!(
+        stderr.contains(&format!("line {}", line - 1)) && stderr.contains("powertrain.road.grad`"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("road.grade"),
+        "the closest name is suggested: {stderr}"
+    );
+    let out = vehsim(&["run", CAR_TOML, "--cycle", "udds"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
+}
