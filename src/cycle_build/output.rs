@@ -313,13 +313,20 @@ pub fn table(source: &SourceModel, settings: &BuildSettings, built: &BuiltCycle)
     let means = source.cluster_means();
     let _ = writeln!(
         out,
-        "\n{:<9}{:>10}{:>12}{:>12}{:>12}{:>12}{:>12}{:>12}",
-        "cluster", "sequences", "mean s", "km/h", "max km/h", "idle", "source time", "cycle time"
+        "\n{:<9}{:>10}{:>12}{:>12}{:>12}{:>12}{:>13}{:>12}",
+        "cluster",
+        "sequences",
+        "duration s",
+        "mean km/h",
+        "max km/h",
+        "idle",
+        "time: trips",
+        "cycle"
     );
     for (k, m) in means.iter().enumerate() {
         let _ = writeln!(
             out,
-            "{:<9}{:>10}{:>12.0}{:>12.1}{:>12.1}{:>11.1}%{:>11.1}%{:>11.1}%",
+            "{:<9}{:>10}{:>12.0}{:>12.1}{:>12.1}{:>11.1}%{:>12.1}%{:>11.1}%",
             k,
             source.model.sequences[k],
             m.duration_s,
@@ -330,6 +337,11 @@ pub fn table(source: &SourceModel, settings: &BuildSettings, built: &BuiltCycle)
             built.time_shares[k] * 100.0
         );
     }
+    let _ = writeln!(
+        out,
+        "(duration, speeds, idle: means over the cluster's sequences; time: its share of the \
+         trips' and of the cycle's time)"
+    );
     let (cy, so) = (&built.statistics, &source.statistics);
     let _ = writeln!(
         out,

@@ -146,7 +146,7 @@ pub fn criteria(cycle: &DrivingStatistics, source: &DrivingStatistics) -> Vec<Cr
             true,
         ),
         (
-            "stops per km",
+            "stop frequency",
             "1/km",
             cycle.stops_per_km,
             source.stops_per_km,
