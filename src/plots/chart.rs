@@ -128,11 +128,18 @@ impl StackedFigure {
                 mesh.x_label_formatter(&|_| String::new());
             }
             mesh.draw().map_err(plot_error)?;
-            for s in &panel.series {
+            let lines: Vec<Vec<(f64, f64)>> = panel
+                .series
+                .iter()
+                .map(|s| decimate(&s.x, &s.y, MAX_POINTS_PER_SERIES))
+                .collect();
+            for (s, points) in panel.series.iter().zip(&lines) {
                 let color = s.color;
-                let points = decimate(&s.x, &s.y, MAX_POINTS_PER_SERIES);
                 chart
-                    .draw_series(LineSeries::new(points, color.stroke_width(s.width)))
+                    .draw_series(LineSeries::new(
+                        points.iter().copied(),
+                        color.stroke_width(s.width),
+                    ))
                     .map_err(plot_error)?
                     .label(s.label.clone())
                     .legend(move |(x, y)| {
@@ -141,9 +148,12 @@ impl StackedFigure {
             }
             // A single line is named by the panel's axis title; a legend only tells lines apart.
             if panel.series.len() > 1 {
+                let labels: Vec<&str> = panel.series.iter().map(|s| s.label.as_str()).collect();
+                let plot_px = chart.plotting_area().dim_in_pixel();
+                let corner = legend_corner(&lines, &labels, (x0, x1), (y0, y1), plot_px);
                 chart
                     .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
+                    .position(corner.position())
                     .label_font(style::legend_font())
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK.mix(0.4))
@@ -153,6 +163,65 @@ impl StackedFigure {
         }
         Ok(())
     }
+}
+
+/// A corner of a panel's plotting area, for its legend.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Corner {
+    UpperRight,
+    UpperLeft,
+    LowerRight,
+    LowerLeft,
+}
+
+impl Corner {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            Corner::UpperRight => SeriesLabelPosition::UpperRight,
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::LowerRight => SeriesLabelPosition::LowerRight,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        }
+    }
+}
+
+/// The corner where a legend of `labels` hides the fewest points of `lines` (the first of
+/// upper right, upper left, lower right, lower left on a tie): a cumulative line ends in the
+/// upper right, where a fixed legend would hide its final value. The legend's size is
+/// estimated from the legend font (17 px) and plotters' layout; `plot_px` is the plotting
+/// area's size in pixels.
+pub fn legend_corner(
+    lines: &[Vec<(f64, f64)>],
+    labels: &[&str],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    plot_px: (u32, u32),
+) -> Corner {
+    let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
+    // Symbol, padding and the corner margin, plus about 0.56 em per character; 21 px a row.
+    let width_px = 55.0 + 9.5 * longest;
+    let height_px = 20.0 + 21.0 * labels.len() as f64;
+    let w = width_px / f64::from(plot_px.0.max(1)) * (x1 - x0);
+    let h = height_px / f64::from(plot_px.1.max(1)) * (y1 - y0);
+    let (left, right, low, high) = (x0 + w, x1 - w, y0 + h, y1 - h);
+    let hidden = |corner: Corner| {
+        let inside = |&(x, y): &(f64, f64)| match corner {
+            Corner::UpperRight => x >= right && y >= high,
+            Corner::UpperLeft => x <= left && y >= high,
+            Corner::LowerRight => x >= right && y <= low,
+            Corner::LowerLeft => x <= left && y <= low,
+        };
+        lines.iter().flatten().filter(|p| inside(p)).count()
+    };
+    [
+        Corner::UpperRight,
+        Corner::UpperLeft,
+        Corner::LowerRight,
+        Corner::LowerLeft,
+    ]
+    .into_iter()
+    .min_by_key(|&c| hidden(c))
+    .unwrap_or(Corner::UpperRight)
 }
 
 /// A range that plotters can draw: a single value is widened by one unit each side.
@@ -243,6 +312,23 @@ mod tests {
         assert!(d.contains(&(54_321.0, 7.0)));
         assert!(d.contains(&(77_777.0, -3.0)));
         assert!(d.windows(2).all(|w| w[1].0 > w[0].0), "x stays in order");
+    }
+
+    #[test]
+    fn the_legend_goes_where_it_hides_least() {
+        let x: Vec<f64> = (0..=100).map(f64::from).collect();
+        let rising: Vec<(f64, f64)> = x.iter().map(|&x| (x, x)).collect();
+        let falling: Vec<(f64, f64)> = x.iter().map(|&x| (x, 100.0 - x)).collect();
+        let flat_top: Vec<(f64, f64)> = x.iter().map(|&x| (x, 95.0)).collect();
+        let pick = |lines: &[Vec<(f64, f64)>]| {
+            legend_corner(lines, &["a", "b"], (0.0, 100.0), (0.0, 100.0), (1000, 200))
+        };
+        // Two cumulative lines end in the upper right: the legend moves to the upper left.
+        assert_eq!(pick(&[rising.clone(), rising.clone()]), Corner::UpperLeft);
+        // A falling line leaves the upper right free.
+        assert_eq!(pick(&[falling.clone(), falling]), Corner::UpperRight);
+        // Data along the top: a lower corner.
+        assert_eq!(pick(&[flat_top, rising]), Corner::LowerRight);
     }
 
     #[test]

@@ -288,7 +288,7 @@ impl OperatingPointsFigure<'_> {
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerLeft)
             .label_font(style::legend_font())
-            .background_style(WHITE.mix(0.9))
+            .background_style(WHITE)
             .border_style(BLACK.mix(0.4))
             .draw()
             .map_err(plot_error)?;
