@@ -278,6 +278,24 @@ fn a_constraint_that_cannot_be_met_is_reported() {
     );
 }
 
+#[test]
+fn durations_that_no_sequence_fits_are_refused() {
+    let source = SourceModel::new(load_trips(&[bundled_trips()]).unwrap()).unwrap();
+    let error = |duration_s| {
+        let settings = BuildSettings::new(duration_s);
+        format!("{:#}", build(&source, &settings, "c").unwrap_err())
+    };
+    // The shortest sequence idles 13 s of its 20 s.
+    let e = error(6);
+    assert!(
+        e.contains("no sequence fits in 6 s (the shortest drives for 7 s)"),
+        "{e}"
+    );
+    let e = error(1);
+    assert!(e.contains("--duration 1 s: a cycle lasts from 2 s"), "{e}");
+    assert!(error(100_000).contains("(a day)"));
+}
+
 fn build_args(out: PathBuf, seed: u64) -> BuildArgs {
     BuildArgs {
         trips: vec![bundled_trips()],

@@ -44,6 +44,8 @@ pub const DEFAULT_CANDIDATES: usize = 5000;
 pub const DEFAULT_SEED: u64 = 1;
 /// The seed of the clustering's stream, fixed so the clusters depend on the trips alone.
 pub const CLUSTERING_SEED: u64 = 0;
+/// Longest cycle built, s: a day. Longer would only take long to draw.
+pub const MAX_DURATION_S: usize = 86_400;
 
 /// The trips and what is learnt from them.
 #[derive(Clone, Debug)]
@@ -182,9 +184,9 @@ impl BuiltCycle {
 /// candidate, so the result depends on the seed alone.
 pub fn build(source: &SourceModel, settings: &BuildSettings, name: &str) -> Result<BuiltCycle> {
     settings.constraints.validate()?;
-    if settings.duration_s < 2 {
+    if !(2..=MAX_DURATION_S).contains(&settings.duration_s) {
         bail!(
-            "--duration {} s: a cycle lasts at least 2 s",
+            "--duration {} s: a cycle lasts from 2 s to {MAX_DURATION_S} s (a day)",
             settings.duration_s
         );
     }
