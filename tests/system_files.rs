@@ -209,3 +209,102 @@ fn a_bad_system_file_is_refused_naming_the_line() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot be used with"));
 }
+
+/// Runs of the car over the first `stop` s of UDDS at step `step_s` with each coupling.
+fn coupling_runs(step_s: f64, stop: f64) -> Vec<(&'static str, Recording)> {
+    [
+        (
+            "Gauss-Seidel, driver then plant",
+            "coupling = \"gauss-seidel\"\norder = [\"driver\", \"powertrain\"]",
+        ),
+        (
+            "Gauss-Seidel, plant then driver",
+            "coupling = \"gauss-seidel\"\norder = [\"powertrain\", \"driver\"]",
+        ),
+        ("Jacobi", "coupling = \"jacobi\""),
+    ]
+    .into_iter()
+    .map(|(label, coupling)| {
+        let text = car_with(coupling, stop).replace("step = 0.01 ", &format!("step = {step_s:?} "));
+        (label, run_text(&text))
+    })
+    .collect()
+}
+
+/// The speed error against the trace, km/h, at each recorded time.
+fn speed_error_kmh(r: &Recording, cycle: &Cycle) -> Vec<f64> {
+    let mut cursor = vehsim::cycle::Cursor::default();
+    let speed = r.require("powertrain.vehicle.speed").unwrap();
+    r.time
+        .iter()
+        .zip(speed)
+        .map(|(&t, &v)| 3.6 * (v - cursor.interpolate(&cycle.time_s, &cycle.speed_mps, t)))
+        .collect()
+}
+
+/// docs/images/coupling.png: the speed error of each coupling over the first 300 s of UDDS at
+/// the default step and at 0.05 s (`VEHSIM_BLESS=1` rewrites the committed figure). The longer
+/// step shows what the extra delay of Jacobi costs: with two steps of delay in the loop the
+/// driver's high-gain speed control loses its margin in the low gears and oscillates.
+#[test]
+fn the_coupling_figure_shows_what_each_delay_costs() {
+    use vehsim::analysis::TraceStatistics;
+    use vehsim::plots::chart::{Panel, Series, StackedFigure};
+    let udds = Cycle::load("udds").unwrap();
+    let stop = 300.0;
+    let colors = [
+        plotters::style::RGBColor(31, 119, 180),
+        plotters::style::RGBColor(255, 127, 14),
+        plotters::style::RGBColor(44, 160, 44),
+    ];
+    let mut panels = Vec::new();
+    for step in [0.01, 0.05] {
+        let runs = coupling_runs(step, stop);
+        let rms: Vec<f64> = runs
+            .iter()
+            .map(|(_, r)| {
+                let speed = r.require("powertrain.vehicle.speed").unwrap();
+                TraceStatistics::new(&r.time, speed, &udds).rms_error_kmh
+            })
+            .collect();
+        // Gauss-Seidel has one step of delay in the loop, whichever the order; Jacobi two.
+        if step > 0.02 {
+            assert!(rms[2] > 3.0 * rms[0], "{rms:?}");
+            assert!(rms[2] > 3.0 * rms[1], "{rms:?}");
+        }
+        assert!(rms[0] < 0.2 && rms[1] < 0.2, "{rms:?}");
+        let series = runs
+            .iter()
+            .zip(&rms)
+            .zip(colors)
+            .map(|(((label, r), rms), color)| {
+                Series::new(
+                    format!("{label} (rms {rms:.2} km/h)"),
+                    r.time.clone(),
+                    speed_error_kmh(r, &udds),
+                    color,
+                )
+            })
+            .collect();
+        panels.push(
+            Panel::new(format!("Speed error, h = {step} s [km/h]"), series).with_y_range(-4.0, 4.0),
+        );
+    }
+    let figure = StackedFigure {
+        title: "Coupling and tracking: UDDS, first 300 s".to_owned(),
+        x_label: "Time [s]".to_owned(),
+        x_range: (0.0, stop),
+        panels,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let written =
+        vehsim::plots::save(&figure, "coupling", dir.path(), "coupling", (1200, 700)).unwrap();
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/images/coupling.png");
+    if std::env::var_os("VEHSIM_BLESS").is_some() {
+        std::fs::copy(&written.png, &committed).unwrap();
+    }
+    assert!(
+        committed.is_file(),
+        "docs/images/coupling.png: run with VEHSIM_BLESS=1"
+    );
+}
