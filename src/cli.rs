@@ -62,6 +62,9 @@ pub enum Command {
     },
     /// Drive cycles from logged trips: `vehsim cycle build`.
     Cycle(crate::cycle_build::command::CycleArgs),
+    /// Run a grid or a list of parameter variations over cycles on every core; writes the
+    /// table of their summaries, sweep.csv.
+    Sweep(crate::sweep::SweepArgs),
 }
 
 #[derive(Debug, Args)]
@@ -211,6 +214,7 @@ pub fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Cycle(args) => crate::cycle_build::command::execute(&args),
+        Command::Sweep(args) => crate::sweep::execute(&args),
     }
 }
 

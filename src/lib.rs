@@ -13,3 +13,4 @@ pub mod forward_backward;
 pub mod plots;
 pub mod recording;
 pub mod report;
+pub mod sweep;

@@ -1,0 +1,398 @@
+//! `cargo run --release --bin vehsim-bench`: how fast the co-simulation of the car runs, in one
+//! invocation, each figure beside its baseline measured in the same invocation:
+//!
+//! - the wall time of each bundled cycle at 0.01 s with both FMUs, and the real-time factor;
+//! - the master's own cost per step, measured with trivial FMUs (`trivial.c`, compiled here with
+//!   the system C compiler, exchanging exactly the variables of the real FMUs) against the FMUs'
+//!   cost, with and without recording;
+//! - peak memory (the process's resident high-water mark);
+//! - the time fmpy takes to drive the same two FMUs with the same step in a Python loop
+//!   (`tests/fmpy/cosim_loop.py`, with the repository's `.venv`), and the ratio;
+//! - runs per second on UDDS with 1 and 2 worker threads (as `vehsim sweep` runs them) and the
+//!   scaling.
+//!
+//! Options: `--repeat N` (runs per timing, the fastest is kept; default 3), `--no-fmpy`,
+//! `--throughput-runs N` (runs per worker count; default 4).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+
+use vehsim::cosim::car::{self, BUILT_FMU_DIR, CarFmus, CarSetup, FmuSource};
+use vehsim::cycle::{BUNDLED, Cycle};
+use vehsim::sweep;
+
+const TRIVIAL_FMU_SOURCE: &str = include_str!("trivial.c");
+const POWERTRAIN_DESCRIPTION: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/modelDescription/powertrain.xml"
+));
+const DRIVER_DESCRIPTION: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/modelDescription/driver.xml"
+));
+const REPO_ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+struct Options {
+    repeat: usize,
+    fmpy: bool,
+    throughput_runs: usize,
+}
+
+fn options() -> Result<Options> {
+    let mut options = Options {
+        repeat: 3,
+        fmpy: true,
+        throughput_runs: 4,
+    };
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut count = |name: &str| -> Result<usize> {
+            let value = args
+                .next()
+                .with_context(|| format!("{name} needs a number"))?;
+            match value.parse::<usize>() {
+                Ok(n) if n >= 1 => Ok(n),
+                _ => bail!("{name} `{value}`: expected a whole number ≥ 1"),
+            }
+        };
+        match arg.as_str() {
+            "--repeat" => options.repeat = count("--repeat")?,
+            "--throughput-runs" => options.throughput_runs = count("--throughput-runs")?,
+            "--no-fmpy" => options.fmpy = false,
+            "--bench" => {} // passed by `cargo bench`
+            other => bail!(
+                "unknown argument `{other}` (options: --repeat N, --throughput-runs N, --no-fmpy)"
+            ),
+        }
+    }
+    Ok(options)
+}
+
+#[repr(C)]
+struct Timespec {
+    seconds: i64,
+    nanoseconds: i64,
+}
+
+unsafe extern "C" {
+    fn clock_gettime(clock: i32, time: *mut Timespec) -> i32;
+}
+
+/// CPU time of the calling thread, s: on a shared machine it shows the cost of a run
+/// whatever the load, where the wall time also counts the time the thread waited for a core.
+fn thread_cpu_s() -> f64 {
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut time = Timespec {
+        seconds: 0,
+        nanoseconds: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec (two 64-bit fields on 64-bit Linux) into `time`.
+    let status = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut time) };
+    if status != 0 {
+        return f64::NAN;
+    }
+    time.seconds as f64 + time.nanoseconds as f64 * 1e-9
+}
+
+/// The fastest of `repeat` runs of `setup`.
+#[derive(Clone, Copy)]
+struct Timing {
+    /// Wall time of initialization and stepping, s.
+    wall_s: f64,
+    /// CPU time of the whole run (instantiation, initialization, stepping), s.
+    cpu_s: f64,
+}
+
+fn fastest(fmus: &CarFmus, setup: &CarSetup, repeat: usize) -> Result<Timing> {
+    let mut best = Timing {
+        wall_s: f64::INFINITY,
+        cpu_s: f64::INFINITY,
+    };
+    for _ in 0..repeat {
+        let cpu = thread_cpu_s();
+        let wall = car::run(fmus, setup)?.wall_time_s;
+        best.cpu_s = best.cpu_s.min(thread_cpu_s() - cpu);
+        best.wall_s = best.wall_s.min(wall);
+    }
+    Ok(best)
+}
+
+/// The resident-set high-water mark of this process, MiB (`VmHWM`, what getrusage reports as
+/// ru_maxrss).
+fn peak_memory_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// Two trivial FMUs with the real FMUs' model descriptions, in `dir`.
+fn trivial_fmus(dir: &Path) -> Result<FmuSource> {
+    let source = dir.join("trivial.c");
+    std::fs::write(&source, TRIVIAL_FMU_SOURCE)?;
+    let mut folders = Vec::new();
+    for (id, description) in [
+        ("powertrain", POWERTRAIN_DESCRIPTION),
+        ("driver", DRIVER_DESCRIPTION),
+    ] {
+        let folder = dir.join(id);
+        let binaries = folder.join("binaries/linux64");
+        std::fs::create_dir_all(&binaries)?;
+        std::fs::write(folder.join("modelDescription.xml"), description)?;
+        let compiler = std::env::var("CC").unwrap_or_else(|_| "cc".to_owned());
+        let output = Command::new(&compiler)
+            .args(["-O2", "-shared", "-fPIC", "-o"])
+            .arg(binaries.join(format!("{id}.so")))
+            .arg(&source)
+            .output()
+            .with_context(|| format!("cannot run the C compiler `{compiler}`"))?;
+        if !output.status.success() {
+            bail!(
+                "compiling the trivial FMU failed: {}",
+                String::from_utf8_lossy(&output.stderr)
+            );
+        }
+        folders.push(folder);
+    }
+    Ok(FmuSource {
+        directory: None,
+        powertrain: Some(folders[0].clone()),
+        driver: Some(folders[1].clone()),
+    })
+}
+
+/// What fmpy's loop reports.
+struct Fmpy {
+    loop_wall_s: f64,
+    fuel_mass_g: f64,
+}
+
+fn fmpy(cycle: &str) -> Result<Fmpy> {
+    let python = Path::new(REPO_ROOT).join(".venv/bin/python");
+    if !python.is_file() {
+        bail!(
+            "no {} (make it with scripts/setup_venv.sh, or pass --no-fmpy)",
+            python.display()
+        );
+    }
+    let fmu_dir = PathBuf::from(BUILT_FMU_DIR);
+    let output = Command::new(&python)
+        .arg(Path::new(REPO_ROOT).join("tests/fmpy/cosim_loop.py"))
+        .arg(cycle)
+        .arg(fmu_dir.join("powertrain.fmu"))
+        .arg(fmu_dir.join("driver.fmu"))
+        .output()
+        .context("cannot run the fmpy loop")?;
+    if !output.status.success() {
+        bail!(
+            "the fmpy loop failed: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&output.stdout).context("the fmpy loop printed no JSON line")?;
+    let number = |key: &str| {
+        report[key]
+            .as_f64()
+            .with_context(|| format!("the fmpy loop's report has no `{key}`"))
+    };
+    Ok(Fmpy {
+        loop_wall_s: number("loop_wall_s")?,
+        fuel_mass_g: number("fuel_mass_g")?,
+    })
+}
+
+/// Runs per second of `runs` UDDS runs on `threads` workers.
+fn throughput(fmus: &CarFmus, udds: &Cycle, threads: usize, runs: usize) -> Result<f64> {
+    let variation = sweep::Variation {
+        cycle: udds.name.clone(),
+        parameters: Vec::new(),
+    };
+    let setups: Vec<CarSetup> = (0..runs * threads)
+        .map(|_| sweep::setup(&variation, udds.clone(), car::DEFAULT_STEP_S))
+        .collect();
+    let clock = Instant::now();
+    sweep::run_all(fmus, &setups, threads, &|_| {})?;
+    Ok(setups.len() as f64 / clock.elapsed().as_secs_f64())
+}
+
+fn main() -> Result<()> {
+    let options = options()?;
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown".to_owned());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("vehsim-bench");
+    println!(
+        "  machine: {cpu}, {} cores; load average before: {}",
+        sweep::default_threads(),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    println!(
+        "  timings are the fastest of {} runs; wall: initialization + stepping; CPU: the \
+         thread's CPU time of the whole run (instantiation included)",
+        options.repeat
+    );
+
+    let clock = Instant::now();
+    let fmus = CarFmus::load(&FmuSource::default())?;
+    let load_s = clock.elapsed().as_secs_f64();
+    println!(
+        "\nloading the embedded FMUs (unzip + dlopen, once per process): {:.1} ms",
+        load_s * 1e3
+    );
+
+    println!("\nfull co-simulation, driver.fmu + powertrain.fmu, step 0.01 s, default recording");
+    println!(
+        "  {:<8}{:>9}{:>10}{:>10}{:>14}{:>13}{:>13}",
+        "cycle", "steps", "wall ms", "CPU ms", "CPU ns/step", "real-time x", "(CPU) x"
+    );
+    let mut udds_time = None;
+    for bundled in &BUNDLED {
+        let cycle = Cycle::bundled(bundled.name)?;
+        let setup = CarSetup::new(cycle);
+        let experiment = setup.experiment()?;
+        let timing = fastest(&fmus, &setup, options.repeat)?;
+        if bundled.name == "udds" {
+            udds_time = Some(timing);
+        }
+        let simulated = experiment.stop() - experiment.start();
+        println!(
+            "  {:<8}{:>9}{:>10.1}{:>10.1}{:>14.0}{:>13.0}{:>13.0}",
+            bundled.name,
+            experiment.steps(),
+            timing.wall_s * 1e3,
+            timing.cpu_s * 1e3,
+            timing.cpu_s / experiment.steps() as f64 * 1e9,
+            simulated / timing.wall_s,
+            simulated / timing.cpu_s
+        );
+    }
+    let peak_single = peak_memory_mib();
+
+    let udds = Cycle::bundled("udds")?;
+    let udds_time = match udds_time {
+        Some(t) => t,
+        None => fastest(&fmus, &CarSetup::new(udds.clone()), options.repeat)?,
+    };
+    let steps = CarSetup::new(udds.clone()).experiment()?.steps() as f64;
+    let mut summary_only = CarSetup::new(udds.clone());
+    summary_only.record = Some(Vec::new());
+    let mut sparse = CarSetup::new(udds.clone());
+    sparse.output_interval_s = Some(0.1);
+    let real_summary_only = fastest(&fmus, &summary_only, options.repeat)?;
+    let real_sparse = fastest(&fmus, &sparse, options.repeat)?;
+
+    let scratch = tempfile::tempdir()?;
+    let trivial = CarFmus::load(&trivial_fmus(scratch.path())?)?;
+    let trivial_default = fastest(&trivial, &CarSetup::new(udds.clone()), options.repeat)?;
+    let trivial_summary_only = fastest(&trivial, &summary_only, options.repeat)?;
+    let trivial_sparse = fastest(&trivial, &sparse, options.repeat)?;
+    let per_step = |s: f64| s / steps * 1e9;
+    println!("\nthe master's own cost, UDDS ({steps} steps), CPU ns per step");
+    println!(
+        "  {:<46}{:>10}{:>12}{:>10}",
+        "", "real FMUs", "trivial", "master %"
+    );
+    for (label, real, trivial) in [
+        (
+            "recording the default columns every step",
+            udds_time,
+            trivial_default,
+        ),
+        (
+            "recording the default columns every 0.1 s",
+            real_sparse,
+            trivial_sparse,
+        ),
+        (
+            "recording the summary's 4 columns every step",
+            real_summary_only,
+            trivial_summary_only,
+        ),
+    ] {
+        println!(
+            "  {:<46}{:>10.0}{:>12.0}{:>9.1}%",
+            label,
+            per_step(real.cpu_s),
+            per_step(trivial.cpu_s),
+            trivial.cpu_s / real.cpu_s * 100.0
+        );
+    }
+    println!(
+        "  recording the default columns costs {:.1} % of the run every step, {:.1} % every \
+         0.1 s (against the summary's 4 columns every step)",
+        (udds_time.cpu_s - real_summary_only.cpu_s) / udds_time.cpu_s * 100.0,
+        (real_sparse.cpu_s - real_summary_only.cpu_s) / real_sparse.cpu_s * 100.0
+    );
+
+    println!(
+        "\nfmpy driving the same FMUs, UDDS, step 0.01 s (the Python loop of \
+         tests/fmpy/cosim_loop.py, stepping only)"
+    );
+    if options.fmpy {
+        match fmpy("udds") {
+            Ok(f) => {
+                let ours = car::run(&fmus, &summary_only)?;
+                let fuel = ours
+                    .recording
+                    .require("powertrain.engine.fuelMass")?
+                    .last()
+                    .copied()
+                    .unwrap_or(f64::NAN);
+                println!(
+                    "  fmpy loop {:.0} ms wall, vehsim {:.1} ms wall: vehsim {:.0} x faster",
+                    f.loop_wall_s * 1e3,
+                    udds_time.wall_s * 1e3,
+                    f.loop_wall_s / udds_time.wall_s,
+                );
+                println!(
+                    "  fuel {} g (fmpy), {} g (vehsim){}",
+                    f.fuel_mass_g,
+                    fuel,
+                    if f.fuel_mass_g == fuel {
+                        ": bit-identical"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            Err(e) => println!("  skipped: {e:#}"),
+        }
+    } else {
+        println!("  skipped (--no-fmpy)");
+    }
+
+    println!(
+        "\nthroughput, UDDS, summary columns only, {} runs per worker (as vehsim sweep runs)",
+        options.throughput_runs
+    );
+    let one = throughput(&fmus, &udds, 1, options.throughput_runs)?;
+    let two = throughput(&fmus, &udds, 2, options.throughput_runs)?;
+    println!("  1 worker  {one:>7.2} runs/s");
+    println!("  2 workers {two:>7.2} runs/s: scaling {:.2} x", two / one);
+
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!(
+        "\npeak memory: {} MiB after the single runs, {} MiB at the end; load average after: {}",
+        peak_single.map_or("?".to_owned(), |m| format!("{m:.1}")),
+        peak_memory_mib().map_or("?".to_owned(), |m| format!("{m:.1}")),
+        load.split_whitespace()
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ")
+    );
+    Ok(())
+}

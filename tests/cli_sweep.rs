@@ -1,0 +1,213 @@
+//! `vehsim sweep`: its table against single `vehsim run`s of the same variations (the fuel bit
+//! for bit), a list with a cycle column, and the bad inputs refused before anything runs.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+fn vehsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_vehsim"))
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("vehsim runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// The rows of sweep.csv as (field name → text) maps, in order.
+fn table(dir: &Path) -> Vec<Vec<(String, String)>> {
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    lines
+        .map(|l| {
+            let fields: Vec<&str> = l.split(',').collect();
+            assert_eq!(fields.len(), header.len(), "{l}");
+            header
+                .iter()
+                .cloned()
+                .zip(fields.iter().map(|f| f.to_string()))
+                .collect()
+        })
+        .collect()
+}
+
+fn field<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
+    &row.iter().find(|(n, _)| n == name).unwrap().1
+}
+
+/// The summary of a single `vehsim run` of `cycle` with `params`.
+fn single_run(cycle: &str, params: &[&str], out: &Path) -> serde_json::Value {
+    let mut args = vec![
+        "run",
+        "--cycle",
+        cycle,
+        "--no-plots",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for p in params {
+        args.extend(["--param", p]);
+    }
+    let run = vehsim(&args);
+    assert!(run.status.success(), "{}", text(&run.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn a_grid_gives_the_figures_of_single_runs_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let sweep = vehsim(&[
+        "sweep",
+        "--grid",
+        "powertrain.vehicle.mass=1300,1700",
+        "--grid",
+        "powertrain.vehicle.dragCoefficient=0.3",
+        "--cycle",
+        "us06,hwfet",
+        "--jobs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = text(&sweep.stdout);
+    assert!(sweep.status.success(), "{}", text(&sweep.stderr));
+    assert!(stdout.contains("4 runs on 2 threads"), "{stdout}");
+    let rows = table(&out);
+    assert_eq!(rows.len(), 4);
+    let header: Vec<&str> = rows[0].iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        header[..4],
+        [
+            "cycle",
+            "powertrain.vehicle.mass",
+            "powertrain.vehicle.dragCoefficient",
+            "distance_km"
+        ]
+    );
+    // In the grid's order, whatever order the workers finished in.
+    let order: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (field(r, "cycle"), field(r, "powertrain.vehicle.mass")))
+        .collect();
+    assert_eq!(
+        order,
+        [
+            ("us06", "1300"),
+            ("us06", "1700"),
+            ("hwfet", "1300"),
+            ("hwfet", "1700")
+        ]
+    );
+    for (row, cycle, mass) in [(&rows[1], "us06", "1700"), (&rows[2], "hwfet", "1300")] {
+        let mass_param = format!("powertrain.vehicle.mass={mass}");
+        let params = [
+            mass_param.as_str(),
+            "powertrain.vehicle.dragCoefficient=0.3",
+        ];
+        let summary = single_run(cycle, &params, &dir.path().join(format!("{cycle}-{mass}")));
+        for (column, key) in [
+            ("fuel_mass_g", "fuel_mass_g"),
+            ("distance_km", "distance_km"),
+            ("fuel_economy_km_per_l", "fuel_economy_km_per_l"),
+        ] {
+            let swept: f64 = field(row, column).parse().unwrap();
+            let single = summary[key].as_f64().unwrap();
+            assert_eq!(
+                swept.to_bits(),
+                single.to_bits(),
+                "{cycle} {mass} kg {column}: sweep {swept}, run {single}"
+            );
+        }
+        let rms: f64 = field(row, "trace_rms_error_kmh").parse().unwrap();
+        assert_eq!(rms, summary["trace"]["rms_error_kmh"].as_f64().unwrap());
+    }
+    // Physics: the heavier car burns more on both cycles.
+    let fuel = |r: &[(String, String)]| field(r, "fuel_mass_g").parse::<f64>().unwrap();
+    assert!(fuel(&rows[1]) > fuel(&rows[0]) * 1.03, "{rows:?}");
+    assert!(fuel(&rows[3]) > fuel(&rows[2]) * 1.01, "{rows:?}");
+}
+
+#[test]
+fn a_list_runs_each_row_over_its_cycle() {
+    let dir = tempfile::tempdir().unwrap();
+    let list = dir.path().join("variations.csv");
+    std::fs::write(
+        &list,
+        "cycle,powertrain.differential.ratio\nus06,3.2\nus06,4.2\n",
+    )
+    .unwrap();
+    let out = dir.path().join("sweep");
+    let sweep = vehsim(&[
+        "sweep",
+        "--list",
+        list.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "-q",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(sweep.status.success(), "{}", text(&sweep.stderr));
+    assert!(sweep.stdout.is_empty(), "quiet: {}", text(&sweep.stdout));
+    let rows = table(&out);
+    assert_eq!(rows.len(), 2);
+    assert_eq!(field(&rows[1], "powertrain.differential.ratio"), "4.2");
+    let a: f64 = field(&rows[0], "fuel_mass_g").parse().unwrap();
+    let b: f64 = field(&rows[1], "fuel_mass_g").parse().unwrap();
+    assert_ne!(a, b, "the final drive changes the fuel");
+}
+
+/// The command fails with one line on stderr containing `expected`, and writes no table.
+fn refused(args: &[&str], expected: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let mut all = args.to_vec();
+    all.extend(["--out", out.to_str().unwrap()]);
+    let run = vehsim(&all);
+    let stderr = text(&run.stderr);
+    assert!(!run.status.success(), "{args:?} succeeded");
+    assert_eq!(stderr.lines().count(), 1, "{args:?}:\n{stderr}");
+    assert!(stderr.contains(expected), "{args:?}: {stderr}");
+    assert!(!out.join("sweep.csv").exists(), "{args:?} wrote a table");
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_anything_runs() {
+    refused(
+        &["sweep", "--grid", "powertrain.vehicle.mass"],
+        "expected component.variable=value,value,...",
+    );
+    refused(
+        &["sweep", "--grid", "powertrain.vehicle.mass=1300,,1500"],
+        "an empty value",
+    );
+    refused(
+        &["sweep", "--grid", "powertrain.vehicle.mas=1300,1500"],
+        "did you mean `powertrain.vehicle.mass`?",
+    );
+    refused(
+        &["sweep", "--grid", "powertrain.vehicle.mass=heavy"],
+        "powertrain.vehicle.mass",
+    );
+    refused(
+        &[
+            "sweep",
+            "--grid",
+            "powertrain.vehicle.mass=1300",
+            "--cycle",
+            "udd",
+        ],
+        "udds",
+    );
+    refused(&["sweep"], "nothing to sweep");
+}
