@@ -229,12 +229,20 @@ pub fn build(fmus: &CarFmus, setup: &CarSetup) -> Result<System> {
     system.add(Box::new(CycleSource::new("cycle", setup.cycle.clone())))?;
     let instantiate = |fmu: &Arc<Fmu>, name: &str| {
         FmuComponent::new(fmu.clone(), name, setup.fmu_logging)
-            .with_context(|| format!("cannot instantiate `{name}`"))
+            .with_context(|| format!("cannot instantiate `{name}` from {}", fmu.label()))
     };
     system.add(Box::new(instantiate(&fmus.driver, "driver")?))?;
     system.add(Box::new(instantiate(&fmus.powertrain, "powertrain")?))?;
+    // A connection refused names the FMU files: one of them does not have the interface.
+    let files = || {
+        format!(
+            "{} and {} do not fit together",
+            fmus.driver.label(),
+            fmus.powertrain.label()
+        )
+    };
     for (from, to) in CONNECTIONS {
-        system.connect(from, to)?;
+        system.connect(from, to).with_context(files)?;
     }
     let driver_has_look_ahead = fmus
         .driver
@@ -242,7 +250,9 @@ pub fn build(fmus: &CarFmus, setup: &CarSetup) -> Result<System> {
         .variable("cycle.speedAhead")
         .is_some_and(|v| v.causality == crate::fmi::Causality::Input);
     if driver_has_look_ahead {
-        system.connect(LOOK_AHEAD_CONNECTION.0, LOOK_AHEAD_CONNECTION.1)?;
+        system
+            .connect(LOOK_AHEAD_CONNECTION.0, LOOK_AHEAD_CONNECTION.1)
+            .with_context(files)?;
     }
     if let Some(file) = &setup.vehicle_file {
         let absolute = std::fs::canonicalize(file)

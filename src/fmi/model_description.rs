@@ -5,9 +5,10 @@
 //! name, a `valueReference` and exactly one type element with well-formed attributes. Lenient
 //! about everything else: elements and attributes we do not use (`TypeDefinitions`,
 //! `LogCategories`, `VendorAnnotations`, `ModelStructure`, `Annotations`, tool-specific
-//! attributes) are ignored. Value references may repeat (FMI aliases); names may not.
+//! attributes) are ignored. Value references may repeat (FMI aliases), but at most one variable
+//! of an alias set may be settable; names may not repeat.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 use std::str::FromStr;
 
@@ -497,6 +498,7 @@ fn parse_description(xml: &str) -> Result<ModelDescription, String> {
         }
         variables.push(variable);
     }
+    check_aliases(&variables)?;
 
     Ok(ModelDescription {
         fmi_version,
@@ -509,6 +511,29 @@ fn parse_description(xml: &str) -> Result<ModelDescription, String> {
         default_experiment,
         variables,
     })
+}
+
+/// Variables of one base type that share a value reference are aliases of one value (FMI 2.0,
+/// `valueReference`): fine for outputs and locals, but if two of them can be set (parameters or
+/// inputs), a write to one silently changes the other, so such a description is refused.
+fn check_aliases(variables: &[ScalarVariable]) -> Result<(), String> {
+    let settable = |v: &ScalarVariable| {
+        matches!(v.causality, Causality::Parameter | Causality::Input)
+            && v.variability != Variability::Constant
+    };
+    let mut settable_by_reference = HashMap::new();
+    for variable in variables.iter().filter(|v| settable(v)) {
+        let key = (variable.kind.value_type(), variable.value_reference);
+        if let Some(first) = settable_by_reference.insert(key, variable) {
+            return Err(format!(
+                "gives value reference {} ({:?}) to both `{}` and `{}`, which can both be set \
+                 (aliases may share a reference, but at most one of them may be a parameter or \
+                 input)",
+                variable.value_reference, key.0, first.name, variable.name
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The document element must be `fmiModelDescription` (serde would accept any name).
@@ -1000,6 +1025,36 @@ mod tests {
             text.contains("lists the variable `vehicle.speed` twice"),
             "{text}"
         );
+    }
+
+    #[test]
+    fn settable_aliases_are_refused_computed_ones_allowed() {
+        // A parameter on the reference of an input: refused, naming both.
+        let xml = OWN_SHAPE.replace(
+            r#"name="vehicle.mass" valueReference="7""#,
+            r#"name="vehicle.mass" valueReference="3""#,
+        );
+        let text = refusal(&xml);
+        assert!(
+            text.contains(
+                "gives value reference 3 (Real) to both `engine.torqueCommand` and `vehicle.mass`"
+            ),
+            "{text}"
+        );
+        // Two outputs, or an output and a parameter, are aliases as tools write them; the
+        // same reference for another type is another variable.
+        for (from, to) in [
+            (r#""1""#, r#""2""#),
+            (r#""1""#, r#""7""#),
+            (r#""1""#, r#""4""#),
+        ] {
+            let xml = OWN_SHAPE.replace(
+                &format!("name=\"vehicle.speed\" valueReference={from}"),
+                &format!("name=\"vehicle.speed\" valueReference={to}"),
+            );
+            assert_ne!(xml, OWN_SHAPE);
+            assert!(parse(&xml).is_ok(), "{to}");
+        }
     }
 
     #[test]
