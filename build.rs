@@ -122,8 +122,8 @@ fn target_dir(root: &Path) -> PathBuf {
     }
 }
 
-/// `cargo build --release -p powertrain -p driver --target-dir <build_dir>`, with its own
-/// target dir so it never waits for the lock the outer cargo holds.
+/// `cargo build --release -p <each FMU> --target-dir <build_dir>`, with its own target dir so
+/// it never waits for the lock the outer cargo holds.
 fn build_fmu_libraries(root: &Path, build_dir: &Path) {
     let cargo = env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
     let mut command = Command::new(&cargo);
@@ -148,7 +148,8 @@ fn build_fmu_libraries(root: &Path, build_dir: &Path) {
     if !output.status.success() {
         eprintln!("{}", String::from_utf8_lossy(&output.stderr));
         panic!(
-            "building the FMU libraries with `cargo build --release -p powertrain -p driver --target-dir {}` failed ({}); its output is above",
+            "building the FMU libraries ({}) with a nested `cargo build --release --target-dir {}` failed ({}); its output is above",
+            FMU_IDS.join(", "),
             build_dir.display(),
             output.status
         );
