@@ -484,7 +484,6 @@ struct Run {
     stepped: Vec<usize>,
     sources: Vec<usize>,
     jacobi: bool,
-    row: Vec<f64>,
 }
 
 impl Run {
@@ -539,7 +538,6 @@ impl Run {
         Ok(Run {
             inputs: set_lists.iter().map(Values::for_exchange).collect(),
             outputs: get_lists.iter().map(Values::for_exchange).collect(),
-            row: vec![0.0; columns.len()],
             components: system.components,
             start_values: system.start_values,
             set_lists,
@@ -601,12 +599,15 @@ impl Run {
         Ok(())
     }
 
+    /// Append row `time`: each value straight from the output buffers into its column (the
+    /// columns were reserved for the whole run).
     #[inline]
     fn record(&mut self, time: f64, recording: &mut Recording) {
-        for (value, column) in self.row.iter_mut().zip(&self.columns) {
-            *value = self.outputs[column.component].as_real(column.lane, column.slot);
+        debug_assert_eq!(recording.columns.len(), self.columns.len());
+        recording.time.push(time);
+        for (values, column) in recording.columns.iter_mut().zip(&self.columns) {
+            values.push(self.outputs[column.component].as_real(column.lane, column.slot));
         }
-        recording.push(time, &self.row);
     }
 
     fn execute(
@@ -619,6 +620,8 @@ impl Run {
         self.record(start, recording);
         let step = experiment.step();
         let every = experiment.output_every();
+        // Steps until the next recorded row (a countdown instead of a division per step).
+        let mut until_row = every;
         for n in 0..experiment.steps() {
             let time = experiment.time(n);
             // Sources already hold their values at `time` (evaluated at the end of the last step).
@@ -646,7 +649,9 @@ impl Run {
             }
             let next = experiment.time(n + 1);
             self.sources_at(next)?;
-            if (n + 1) % every == 0 || n + 1 == experiment.steps() {
+            until_row -= 1;
+            if until_row == 0 || n + 1 == experiment.steps() {
+                until_row = every;
                 self.record(next, recording);
             }
         }
