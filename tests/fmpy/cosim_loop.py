@@ -54,11 +54,11 @@ class Port:
 class Run:
     """What a co-simulation produced; its repr stays short in test reports."""
 
-    def __init__(self, fuel_mass_g, distance_m, time, speed, target, loop_wall_s):
+    def __init__(self, fuel_mass_g, distance_m, time, speed, target, loop_wall_s, loop_cpu_s):
         self.fuel_mass_g, self.distance_m = fuel_mass_g, distance_m
         self.time, self.speed, self.target = time, speed, target
-        # Wall-clock time of the stepping loop alone (no loading, no initialization), s.
-        self.loop_wall_s = loop_wall_s
+        # Wall-clock and CPU time of the stepping loop alone (no loading, no initialization), s.
+        self.loop_wall_s, self.loop_cpu_s = loop_wall_s, loop_cpu_s
 
     def __repr__(self):
         return f"Run(fuel_mass_g={self.fuel_mass_g:.3f}, distance_m={self.distance_m:.2f}, steps={len(self.time) - 1})"
@@ -95,7 +95,7 @@ def cosimulate(driver, plant, cycle_name):
     initial_fuel_g, initial_distance_m = plant.get_reals(["engine.fuelMass", "vehicle.distance"])
     vehicle_speed, engine_speed = plant_outputs.get()
     recorded_speed[0] = vehicle_speed
-    clock = time.perf_counter()
+    clock, cpu_clock = time.perf_counter(), time.process_time()
     for n in range(steps):
         # 1. cycle at t_n and the plant's outputs at t_n into the driver
         driver_inputs.set(cycle_speed[n], cycle_speed_ahead[n], vehicle_speed, engine_speed)
@@ -110,7 +110,7 @@ def cosimulate(driver, plant, cycle_name):
         # 5. the plant's outputs, now at t_{n+1}
         vehicle_speed, engine_speed = plant_outputs.get()
         recorded_speed[n + 1] = vehicle_speed
-    loop_wall_s = time.perf_counter() - clock
+    loop_wall_s, loop_cpu_s = time.perf_counter() - clock, time.process_time() - cpu_clock
 
     final_fuel_g, final_distance_m = plant.get_reals(["engine.fuelMass", "vehicle.distance"])
     return Run(
@@ -120,6 +120,7 @@ def cosimulate(driver, plant, cycle_name):
         recorded_speed,
         cycle_speed,
         loop_wall_s,
+        loop_cpu_s,
     )
 
 
@@ -139,6 +140,7 @@ def main(arguments):
         "cycle": cycle_name,
         "steps": len(run.time) - 1,
         "loop_wall_s": run.loop_wall_s,
+        "loop_cpu_s": run.loop_cpu_s,
         "fuel_mass_g": run.fuel_mass_g,
         "distance_m": run.distance_m,
     }))

@@ -167,6 +167,7 @@ fn trivial_fmus(dir: &Path) -> Result<FmuSource> {
 /// What fmpy's loop reports.
 struct Fmpy {
     loop_wall_s: f64,
+    loop_cpu_s: f64,
     fuel_mass_g: f64,
 }
 
@@ -201,6 +202,7 @@ fn fmpy(cycle: &str) -> Result<Fmpy> {
     };
     Ok(Fmpy {
         loop_wall_s: number("loop_wall_s")?,
+        loop_cpu_s: number("loop_cpu_s")?,
         fuel_mass_g: number("fuel_mass_g")?,
     })
 }
@@ -259,6 +261,9 @@ fn main() -> Result<()> {
         "  {:<8}{:>9}{:>10}{:>10}{:>14}{:>13}{:>13}",
         "cycle", "steps", "wall ms", "CPU ms", "CPU ns/step", "real-time x", "(CPU) x"
     );
+    // One run first, not counted: the first run of a process also pays for first touching
+    // its memory.
+    car::run(&fmus, &CarSetup::new(Cycle::bundled("udds")?))?;
     let mut udds_time = None;
     for bundled in &BUNDLED {
         let cycle = Cycle::bundled(bundled.name)?;
@@ -353,11 +358,23 @@ fn main() -> Result<()> {
                     .copied()
                     .unwrap_or(f64::NAN);
                 println!(
-                    "  fmpy loop {:.0} ms wall, vehsim {:.1} ms wall: vehsim {:.0} x faster",
+                    "  fmpy loop {:.0} ms wall, {:.0} ms CPU",
                     f.loop_wall_s * 1e3,
-                    udds_time.wall_s * 1e3,
-                    f.loop_wall_s / udds_time.wall_s,
+                    f.loop_cpu_s * 1e3
                 );
+                for (label, ours) in [
+                    ("vehsim, default recording", udds_time),
+                    ("vehsim, summary columns", real_summary_only),
+                ] {
+                    println!(
+                        "  {label:<27}{:>7.1} ms wall, {:>6.1} ms CPU: {:.0} x faster (wall), \
+                         {:.0} x (CPU)",
+                        ours.wall_s * 1e3,
+                        ours.cpu_s * 1e3,
+                        f.loop_wall_s / ours.wall_s,
+                        f.loop_cpu_s / ours.cpu_s
+                    );
+                }
                 println!(
                     "  fuel {} g (fmpy), {} g (vehsim){}",
                     f.fuel_mass_g,
