@@ -2,8 +2,9 @@
 //!
 //! 1. Compiles the C shim `src/fmi/logger.c` (the variadic FMI 2.0 logger callback, which
 //!    stable Rust cannot define) into the static library `vehsim_fmi2_logger`.
-//! 2. Builds the FMU libraries (`powertrain`, `driver`) in release with a nested cargo into
-//!    `target/fmu-build`, so that a plain `cargo build` of the master is all a fresh clone needs.
+//! 2. Builds the FMU libraries (`powertrain`, `driver`, `cycle`) in release with a nested cargo
+//!    into `target/fmu-build`, so that a plain `cargo build` of the master is all a fresh clone
+//!    needs.
 //! 3. Packages them as `target/fmu/<id>.fmu` (`modelDescription.xml` from the committed
 //!    `modelDescription/<id>.xml`, `binaries/linux64/<id>.so`, `resources/` when the FMU crate
 //!    has one), copies the archives into `OUT_DIR` for `include_bytes!`, and sets
@@ -22,7 +23,7 @@ use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
 /// Model identifier of each FMU; it is also its crate's name and library name.
-const FMU_IDS: [&str; 2] = ["powertrain", "driver"];
+const FMU_IDS: [&str; 3] = ["powertrain", "driver", "cycle"];
 
 /// The FMI platform folder this build packages for.
 const PLATFORM: &str = "linux64";

@@ -65,6 +65,25 @@ pub enum Command {
     /// Run a grid or a list of parameter variations over cycles on every core; writes the
     /// table of their summaries, sweep.csv.
     Sweep(crate::sweep::SweepArgs),
+    /// Write the built-in car (cycle, driver and powertrain FMUs) as an SSP 1.0 archive that
+    /// other SSP tools can run; the cycle is a small FMU holding the cycle's table.
+    ExportSsp(ExportSspArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportSspArgs {
+    /// The .ssp file to write.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// A bundled cycle or a CSV file `time_s,speed_mps[,grade]`.
+    #[arg(long, value_name = "NAME|PATH", default_value = "udds")]
+    pub cycle: String,
+    /// Communication step written into the SSD, s.
+    #[arg(long, value_name = "S", default_value_t = DEFAULT_STEP_S)]
+    pub step: f64,
+    /// A parameter bound in the SSD, e.g. `powertrain.vehicle.mass=1600` (repeatable).
+    #[arg(long = "param", value_name = "COMPONENT.VARIABLE=VALUE")]
+    pub params: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -215,6 +234,7 @@ pub fn execute(cli: Cli) -> Result<()> {
         }
         Command::Cycle(args) => crate::cycle_build::command::execute(&args),
         Command::Sweep(args) => crate::sweep::execute(&args),
+        Command::ExportSsp(args) => export_ssp(&args),
     }
 }
 
@@ -423,10 +443,68 @@ fn write_car_run(args: &RunArgs, run: &CarRunResults, out: &Path) -> Result<()> 
     Ok(())
 }
 
+/// `vehsim run car.ssp`: result.csv, and the fuel and distance when the system has the car's
+/// powertrain.
+fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
+    let loaded = crate::ssp::load(file, false)?;
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(stem));
+    let clock = std::time::Instant::now();
+    let recording = match loaded.system.run(&loaded.experiment) {
+        Ok(recording) => recording,
+        Err(e) => return Err(keep_rows_of_failed_run(anyhow::Error::new(*e), &out)),
+    };
+    let wall_time_s = clock.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let result_csv = out.join("result.csv");
+    recording.write_csv(&result_csv)?;
+    if !args.quiet {
+        println!(
+            "vehsim run: {} ({} steps of {} s in {wall_time_s:.3} s)",
+            file.display(),
+            loaded.experiment.steps(),
+            loaded.experiment.step()
+        );
+        let last = |name: &str| recording.column(name).and_then(|c| c.last().copied());
+        if let (Some(fuel), Some(distance)) = (
+            last("powertrain.engine.fuelMass"),
+            last("powertrain.vehicle.distance"),
+        ) {
+            println!("  fuel {fuel:.3} g over {:.4} km", distance / 1000.0);
+        }
+        println!("  wrote {}", result_csv.display());
+    }
+    Ok(())
+}
+
+/// `vehsim export-ssp`.
+fn export_ssp(args: &ExportSspArgs) -> Result<()> {
+    let cycle = Cycle::load(&args.cycle)?;
+    let parameters = args
+        .params
+        .iter()
+        .map(|p| car::parse_assignment(p))
+        .collect::<Result<Vec<_>>>()?;
+    crate::ssp::export_car(&args.out, &cycle, args.step, &parameters)?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
 /// `vehsim run SYSTEM`: a system file. The car's outputs (summary, figures, report) when it
 /// has the car's signals (a cycle source `cycle` and the recorded
 /// [`car::SUMMARY_VARIABLES`]), else result.csv alone.
 fn run_system(args: &RunArgs, file: &Path) -> Result<()> {
+    if file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ssp"))
+    {
+        return run_ssp(args, file);
+    }
     let loaded = crate::cosim::system_file::load(file, false)?;
     let stem = file
         .file_stem()

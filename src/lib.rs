@@ -13,4 +13,5 @@ pub mod forward_backward;
 pub mod plots;
 pub mod recording;
 pub mod report;
+pub mod ssp;
 pub mod sweep;

@@ -7,7 +7,7 @@ use std::fs;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
-const FMU_IDS: [&str; 2] = ["powertrain", "driver"];
+const FMU_IDS: [&str; 3] = ["powertrain", "driver", "cycle"];
 
 /// Every function of the FMI 2.0 co-simulation API (fmi2Functions.h: the common functions and
 /// those of co-simulation).
