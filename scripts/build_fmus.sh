@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Builds the FMU libraries in release and packages target/fmu/powertrain.fmu and
-# target/fmu/driver.fmu. The work is done by the master's build script (build.rs), which a
+# Builds the FMU libraries in release and packages target/fmu/powertrain.fmu, driver.fmu and
+# cycle.fmu. The work is done by the master's build script (build.rs), which a
 # release build of the master runs; this also builds the `vehsim` binary.
 set -euo pipefail
 
@@ -10,7 +10,7 @@ cd "$root"
 target="${CARGO_TARGET_DIR:-target}"
 [[ "$target" = /* ]] || target="$root/$target"
 fmu_dir="$target/fmu"
-ids=(powertrain driver)
+ids=(powertrain driver cycle)
 
 missing() {
     local id
@@ -28,7 +28,7 @@ if missing; then
     cargo build --release -p vehsim
 fi
 if missing; then
-    echo "build_fmus: the build did not produce $fmu_dir/{powertrain,driver}.fmu" >&2
+    echo "build_fmus: the build did not produce $fmu_dir/{powertrain,driver,cycle}.fmu" >&2
     exit 1
 fi
 

@@ -32,6 +32,15 @@
 //! grade at `t_n`; the powertrain steps from `t_n` to `t_{n+1}` and its outputs are recorded at
 //! `t_{n+1}`.
 //!
+//! # Other couplings
+//!
+//! [`System::set_coupling`] chooses another stepping order for Gauss-Seidel
+//! ([`Coupling::GaussSeidel`] with every stepped component listed once), or
+//! [`Coupling::Jacobi`]: in step `n` every stepped component first gets its inputs from the
+//! outputs at `t_n`, then all step, then all outputs are read at `t_{n+1}`. Jacobi puts one step
+//! of delay in every direction of a loop (two steps around the driver–plant loop, against one
+//! for Gauss-Seidel in either order).
+//!
 //! # The delay this costs
 //!
 //! A component sees the outputs of the components before it in the order from the same step
