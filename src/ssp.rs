@@ -25,7 +25,7 @@ use quick_xml::events::{BytesStart, Event};
 use crate::cosim::car::{self, EMBEDDED_DRIVER_FMU, EMBEDDED_POWERTRAIN_FMU};
 use crate::cosim::{Causality, Coupling, Experiment, FmuComponent, System, Variability};
 use crate::cycle::Cycle;
-use crate::fmi::Fmu;
+use crate::fmi::{Fmu, VariableKind};
 
 /// cycle.fmu as built with this binary (the bundled UDDS in its resources).
 pub static EMBEDDED_CYCLE_FMU: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/cycle.fmu"));
@@ -421,9 +421,37 @@ fn escape(text: &str) -> String {
     quick_xml::escape::escape(text).into_owned()
 }
 
+/// The `ssv:` element of a car parameter's type, from the embedded FMUs' descriptions; an
+/// unknown component or variable is an error naming it.
+fn parameter_type(name: &str) -> Result<&'static str> {
+    let Some((component, variable)) = name.split_once('.') else {
+        bail!("parameter `{name}`: expected component.variable");
+    };
+    let bytes = match component {
+        "powertrain" => EMBEDDED_POWERTRAIN_FMU,
+        "driver" => EMBEDDED_DRIVER_FMU,
+        _ => bail!("parameter `{name}`: the car's parameters are on `powertrain` and `driver`"),
+    };
+    let fmu = Fmu::from_archive_bytes(&format!("{component}.fmu"), bytes)?;
+    let Some(v) = fmu.description().variable(variable) else {
+        bail!("parameter `{name}`: {component}.fmu has no variable `{variable}`");
+    };
+    Ok(match v.kind {
+        VariableKind::Real { .. } => "Real",
+        VariableKind::Integer { .. } => "Integer",
+        VariableKind::Boolean { .. } => "Boolean",
+        VariableKind::String { .. } => "String",
+        VariableKind::Enumeration { .. } => "Enumeration",
+    })
+}
+
 /// The SSD of the default car over `cycle` with `parameters` bound inline.
 pub fn car_ssd(cycle: &Cycle, step_s: f64, parameters: &[(String, String)]) -> Result<String> {
     let experiment = Experiment::up_to(cycle.start_s(), cycle.end_s(), step_s)?;
+    let mut types = Vec::with_capacity(parameters.len());
+    for (name, _) in parameters {
+        types.push(parameter_type(name)?);
+    }
     let mut xml = String::new();
     xml.push_str(concat!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n",
@@ -448,21 +476,17 @@ pub fn car_ssd(cycle: &Cycle, step_s: f64, parameters: &[(String, String)]) -> R
         xml.push_str("        </ssd:Connectors>\n");
         let own: Vec<_> = parameters
             .iter()
-            .filter_map(|(name, value)| {
+            .zip(&types)
+            .filter_map(|((name, value), ty)| {
                 let (c, variable) = name.split_once('.')?;
-                (c == component).then_some((variable, value))
+                (c == component).then_some((variable, value, *ty))
             })
             .collect();
         if !own.is_empty() {
             xml.push_str(&format!(
                 "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n              <ssv:ParameterSet version=\"1.0\" name=\"{component}\">\n                <ssv:Parameters>\n"
             ));
-            for (variable, value) in own {
-                let ty = if variable == "vehicle.file" {
-                    "String"
-                } else {
-                    "Real"
-                };
+            for (variable, value, ty) in own {
                 xml.push_str(&format!(
                     "                  <ssv:Parameter name=\"{}\"><ssv:{ty} value=\"{}\"/></ssv:Parameter>\n",
                     escape(variable),
@@ -592,6 +616,21 @@ mod tests {
                 .connectors
                 .contains(&("speedAhead".to_owned(), "output".to_owned()))
         );
+        // Each binding is typed as its variable; an unknown one is refused.
+        let typed = vec![
+            (
+                "powertrain.engine.fuelCutoff".to_owned(),
+                "false".to_owned(),
+            ),
+            ("driver.driver.kp".to_owned(), "8".to_owned()),
+        ];
+        let xml = car_ssd(&cycle, 0.01, &typed).unwrap();
+        let boolean = "<ssv:Parameter name=\"engine.fuelCutoff\"><ssv:Boolean value=\"false\"/>";
+        assert!(xml.contains(boolean), "{xml}");
+        assert!(xml.contains("<ssv:Parameter name=\"driver.kp\"><ssv:Real value=\"8\"/>"));
+        let unknown = [("powertrain.vehicle.mas".to_owned(), "1".to_owned())];
+        let e = car_ssd(&cycle, 0.01, &unknown).unwrap_err();
+        assert!(e.to_string().contains("no variable `vehicle.mas`"), "{e}");
     }
 
     #[test]

@@ -308,3 +308,61 @@ fn the_coupling_figure_shows_what_each_delay_costs() {
         "docs/images/coupling.png: run with VEHSIM_BLESS=1"
     );
 }
+
+#[test]
+fn a_system_without_the_cars_signals_writes_its_recording_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("trace.toml");
+    std::fs::write(
+        &file,
+        "step = 0.5\nstop = 100.0\n[[component]]\nname = \"trace\"\ncycle = \"udds\"\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let stdout = {
+        let o = vehsim(&[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    assert!(stdout.contains("200 steps of 0.5 s"), "{stdout}");
+    let r = Recording::read_csv(&out.join("result.csv")).unwrap();
+    assert_eq!(r.names, ["trace.speed", "trace.speedAhead", "trace.grade"]);
+    assert_eq!((r.time.len(), *r.time.last().unwrap()), (201, 100.0));
+    // The trace itself: UDDS is at 3.0 mph (1.34 m/s) 21 s in, then 5.9 mph (2.64 m/s) at 22 s.
+    let udds = Cycle::load("udds").unwrap();
+    let speed = r.require("trace.speed").unwrap();
+    let ahead = r.require("trace.speedAhead").unwrap();
+    for (i, &t) in r.time.iter().enumerate() {
+        let k = udds.time_s.iter().position(|&s| s == t);
+        if let Some(k) = k {
+            assert_eq!(speed[i], udds.speed_mps[k], "t = {t}");
+            assert_eq!(ahead[i], udds.speed_mps[k + 1], "t = {t} + 1 s");
+        }
+    }
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn a_stepping_order_must_list_every_stepped_component_once() {
+    let text = std::fs::read_to_string(CAR_TOML).unwrap();
+    for (order, expected) in [
+        ("[\"driver\"]", "leaves out `powertrain`"),
+        ("[\"driver\", \"powertrain\", \"driver\"]", "`driver` twice"),
+        ("[\"driver\", \"powertrian\"]", "did you mean `powertrain`"),
+    ] {
+        let changed = text.replace(
+            "order = [\"driver\", \"powertrain\"]",
+            &format!("order = {order}"),
+        );
+        let e = match system_file::build("car.toml", &changed, Path::new("."), false) {
+            Ok(_) => panic!("{order} accepted"),
+            Err(e) => format!("{e:#}"),
+        };
+        assert!(e.contains(expected) && e.contains("line 8"), "{order}: {e}");
+    }
+}
