@@ -154,6 +154,22 @@ fn the_c_controller_replaces_the_driver_and_follows_udds_within_the_epa_toleranc
         (fuel_g / own_fuel_g - 1.0).abs() < 0.10,
         "C controller {fuel_g} g, vehsim's driver {own_fuel_g} g"
     );
+    // Without the look-ahead input (the feed-forward off: only cycle.speed, vehicle.speed and
+    // engine.speed), the PI alone still keeps within the band.
+    let text = fs::read_to_string(&system).unwrap();
+    let look_ahead =
+        "[[connection]]\nfrom = \"cycle.speedAhead\"\nto = \"controller.cycle.speedAhead\"\n";
+    assert!(text.contains(look_ahead));
+    let without =
+        system_file::build("pi.toml", &text.replace(look_ahead, ""), dir.path(), false).unwrap();
+    let r = without.system.run(&without.experiment).unwrap();
+    let speed = r.require("powertrain.vehicle.speed").unwrap();
+    let violation = epa_violation_s(&r.time, speed, &udds);
+    assert_eq!(
+        violation, 0.0,
+        "without feed-forward: {violation} s outside the EPA band"
+    );
+    assert_ne!(last(&r, "powertrain.engine.fuelMass"), fuel_g);
 }
 
 #[test]

@@ -157,6 +157,24 @@ fn flatten(prefix: &str, table: &toml::Table, into: &mut Vec<(String, toml::Valu
     }
 }
 
+/// The line of parameter `name` in the `[parameters]` section, when it is written there whole
+/// (quoted or as dotted keys); nested tables are not searched.
+fn parameter_line(text: &str, name: &str) -> Option<usize> {
+    let mut in_parameters = false;
+    for (index, line) in text.lines().enumerate() {
+        let trimmed = line.trim_start();
+        if trimmed.starts_with('[') {
+            in_parameters = trimmed.starts_with("[parameters]");
+            continue;
+        }
+        let key = trimmed.split('=').next().unwrap_or("").trim();
+        if in_parameters && (key == name || key.trim_matches('"') == name) {
+            return Some(index + 1);
+        }
+    }
+    None
+}
+
 fn value_text(name: &str, value: &toml::Value) -> Result<String> {
     Ok(match value {
         toml::Value::String(s) => s.clone(),
@@ -263,10 +281,14 @@ pub fn build(label: &str, text: &str, folder: &Path, fmu_logging: bool) -> Resul
     flatten("", &file.parameters, &mut pairs);
     let mut parameters = Vec::with_capacity(pairs.len());
     for (name, value) in &pairs {
-        let text_value = value_text(name, value).with_context(|| format!("system file {label}"))?;
+        let where_ = match parameter_line(text, name) {
+            Some(line) => format!("system file {label}, line {line}"),
+            None => format!("system file {label}"),
+        };
+        let text_value = value_text(name, value).with_context(|| where_.clone())?;
         system
             .set_text(name, &text_value)
-            .with_context(|| format!("system file {label}: parameters.\"{name}\""))?;
+            .with_context(|| format!("{where_}: parameters.\"{name}\""))?;
         parameters.push((name.clone(), text_value));
     }
     let coupling = match (file.coupling.as_ref().map(|c| *c.get_ref()), &file.order) {
@@ -366,7 +388,17 @@ mod tests {
         let e = error("[[component]]\nname = \"c\"\nfmu = \"embedded:engine\"\n");
         assert!(e.contains("unknown embedded FMU `engine`"), "{e}");
         let e = error("[[component]]\nname = \"c\"\ncycle = \"udds\"\n[parameters]\nc.speed = 3\n");
-        assert!(e.contains("parameters.\"c.speed\""), "{e}");
+        assert!(
+            e.contains("parameters.\"c.speed\"") && e.contains("line 5"),
+            "{e}"
+        );
+        let e = error(
+            "[[component]]\nname = \"c\"\ncycle = \"udds\"\n[parameters]\n\"c.grade\" = [1]\n",
+        );
+        assert!(
+            e.contains("line 5") && e.contains("expected a number"),
+            "{e}"
+        );
     }
 
     #[test]
