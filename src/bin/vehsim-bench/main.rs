@@ -256,6 +256,18 @@ fn main() -> Result<()> {
         load_s * 1e3
     );
 
+    let mut instantiation_s = f64::INFINITY;
+    for _ in 0..options.repeat {
+        let clock = Instant::now();
+        drop(car::build(&fmus, &CarSetup::new(Cycle::bundled("udds")?))?);
+        instantiation_s = instantiation_s.min(clock.elapsed().as_secs_f64());
+    }
+    println!(
+        "building the car system (instantiating both FMUs, resolving the connections, once per \
+         run): {:.2} ms",
+        instantiation_s * 1e3
+    );
+
     println!("\nfull co-simulation, driver.fmu + powertrain.fmu, step 0.01 s, default recording");
     println!(
         "  {:<8}{:>9}{:>10}{:>10}{:>14}{:>13}{:>13}",
