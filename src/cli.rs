@@ -38,7 +38,8 @@ pub struct Cli {
 pub enum Command {
     /// Run the whole car (cycle → driver → powertrain → driver) over a drive cycle: prints a
     /// summary and writes result.csv and summary.json, the figures, the backward model of the
-    /// cycle and report.html. Several cycles (`--cycle udds,hwfet`) are run and compared.
+    /// cycle and report.html. Several cycles (`--cycle udds,hwfet`) are run and compared. Or run
+    /// a system file (`vehsim run system.toml`) or an SSP archive (`vehsim run car.ssp`).
     Run(RunArgs),
     /// List the bundled drive cycles with their statistics.
     Cycles,
