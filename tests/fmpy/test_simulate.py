@@ -40,6 +40,7 @@ PLANT_OUTPUTS = [
     "vehicle.speed", "vehicle.distance", "engine.speed", "engine.torque", "engine.power",
     "engine.fuelRate", "engine.fuelMass", "transmission.gear", "transmission.inputSpeed",
     "transmission.outputSpeed", "wheel.speed", "energy.fuel", "energy.brake", "energy.aero",
+    "energy.tireSlipLoss",
 ]
 
 
@@ -83,7 +84,17 @@ def test_plant_driveline_kinematics(plant_result, powertrain_fmu):
     ratios = {gear: float(starts[f"transmission.gearRatio{gear}"]) for gear in (1, 2, 3, 4)}
     r = plant_result
     assert r["engine.power"] == pytest.approx(r["engine.torque"] * r["engine.speed"], rel=1e-9, abs=1e-6)
-    assert r["wheel.speed"] * radius == pytest.approx(r["vehicle.speed"], abs=1e-6)
+    # The wheels roll (w r = v) while they grip. They slip (the tyre slip loss grows in the step
+    # into or out of the point) only at shifts: for an instant at the 1-2 upshift at 4 s, and
+    # after the downshift to first at 25 s, whose engine braking exceeds the grip, so the wheels
+    # turn slower than the car.
+    time = r["time"]
+    growing = np.diff(r["energy.tireSlipLoss"]) > 0.0
+    slipping = np.concatenate([[False], growing]) | np.concatenate([growing, [False]])
+    assert r["wheel.speed"][~slipping] * radius == pytest.approx(r["vehicle.speed"][~slipping], abs=1e-6)
+    assert np.all((np.abs(time[slipping] - 4.0) < 0.05) | (time[slipping] >= 25.0))
+    braking = slipping & (time >= 25.0)
+    assert braking.any() and np.all(r["wheel.speed"][braking] * radius <= r["vehicle.speed"][braking] + 1e-6)
     assert r["transmission.outputSpeed"] == pytest.approx(r["wheel.speed"] * final_drive, rel=1e-9, abs=1e-6)
     for gear, ratio in ratios.items():
         engaged = r["transmission.gear"] == gear

@@ -10,6 +10,11 @@
 //!   data), so the vehicle equation carries the turbine torque through both gear pairs, each
 //!   losing power in the direction of power flow: `M dv/dt = F_tractive + F_brake + F_rolling +
 //!   F_aero + F_grade` with `F_tractive = T_wheel / r` within the grip.
+//! - Beyond the grip the wheels slip (see [`Plant::slipping_driveline`]): with no wheel inertia
+//!   the driveline torque at the wheels is held at grip x radius, the wheel speed is the one at
+//!   which the converter delivers it (no longer `v / r`), the tractive force is the grip, and
+//!   the tyres dissipate `F (w_wheel r - v)` (never negative). The brakes get the grip left
+//!   after the drive force. The lock-up clutch opens while the wheels slip (see [`Lockup`]).
 //! - Neutral (gear 0) disconnects the turbine from the gearbox; having no inertia of its own it
 //!   turns with the pump, so the converter transmits nothing and loads the engine with nothing.
 //! - A gear change is an instantaneous change of ratio: the turbine speed jumps with it and the
@@ -95,6 +100,10 @@ pub struct Signals {
 /// hovering about the engage speed does not open and close it at every step.
 pub const LOCKUP_RELEASE_BAND_RAD_S: f64 = 100.0 * vehicle::units::RAD_PER_S_PER_RPM;
 
+/// Relative mismatch of the engine and turbine speeds beyond which a locked step has let the
+/// engine leave the wheels (far above the round-off of the tied integration).
+const LOCKUP_TIE_TOLERANCE: f64 = 1e-9;
+
 /// When the torque converter's lock-up clutch engages (a control inside the plant, like a
 /// transmission controller's lock-up schedule).
 ///
@@ -102,7 +111,9 @@ pub const LOCKUP_RELEASE_BAND_RAD_S: f64 = 100.0 * vehicle::units::RAD_PER_S_PER
 /// `engage_speed_rad_s` or faster and the converter is near coupling: turbine / pump speed
 /// (or its inverse in overrun) at least `engage_speed_ratio`. It opens on a gear change (and
 /// engages again when the conditions hold in the new gear), when the brake is applied, and
-/// when the turbine slows below the engage speed less [`LOCKUP_RELEASE_BAND_RAD_S`].
+/// when the turbine slows below the engage speed less [`LOCKUP_RELEASE_BAND_RAD_S`]. It
+/// neither engages nor holds while the locked driveline would exceed the tyres' grip: the
+/// wheels would slip, and it opens for them (the open converter's slip model applies).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Lockup {
     pub min_gear: usize,
@@ -196,6 +207,52 @@ impl Plant {
         }
     }
 
+    /// The driveline with the wheels slipping, for a driveline torque at the rolling wheel
+    /// speed `v / r` beyond the grip. Without wheel inertia the wheel's torque balance holds
+    /// the driveline torque at the grip force times the radius (sign of the drive), and the
+    /// wheel turns at whatever speed makes the converter's turbine deliver exactly that. The
+    /// turbine torque falls in magnitude toward coupling (K(1) = 0), so that speed lies between
+    /// the rolling speed and the synchronous one (engine speed over the overall ratio): above
+    /// `v / r` in traction (the wheels spin), below it in engine braking (they slow). Found by
+    /// bisection on the wheel's circumferential speed, to round-off, and returned from the
+    /// side within the grip, so the tractive force is the driveline's and the slip power
+    /// `T_wheel w_wheel - F v = F (w_wheel r - v)` is never negative.
+    fn slipping_driveline(
+        &self,
+        engine_speed: f64,
+        vehicle_speed: f64,
+        gear: usize,
+        road: &RoadConditions,
+    ) -> Driveline {
+        let Some(gearing) = self.transmission.gearing(gear) else {
+            return self.driveline(engine_speed, vehicle_speed, gear);
+        };
+        let radius = self.wheel.radius_m;
+        let grip = self.wheel.tire_road_friction * road.normal_force_n;
+        let synchronous_wheel_speed = self
+            .differential
+            .gearing
+            .output_speed(gearing.output_speed(engine_speed));
+        // Circumferential wheel speeds (m/s) bracketing the solution.
+        let mut beyond = vehicle_speed;
+        let mut within = synchronous_wheel_speed * radius;
+        let mut solution = self.driveline(engine_speed, within, gear);
+        for _ in 0..MAX_SLIP_BISECTIONS {
+            let middle = 0.5 * (beyond + within);
+            if middle == beyond || middle == within {
+                break;
+            }
+            let d = self.driveline(engine_speed, middle, gear);
+            if (d.wheel_torque_nm / radius).abs() > grip {
+                beyond = middle;
+            } else {
+                within = middle;
+                solution = d;
+            }
+        }
+        solution
+    }
+
     /// Time derivative of the state, and the signals at that state, with the lock-up clutch
     /// engaged in the gear `lockup` names (`None`: open).
     #[inline]
@@ -215,14 +272,27 @@ impl Plant {
         let engine = self
             .engine
             .operate(engine_speed, u.engine_torque_command_nm);
-        let d = self.driveline(engine_speed, speed, u.gear);
-        let forces = self.wheel.forces_moving(
+        let mut d = self.driveline(engine_speed, speed, u.gear);
+        let mut forces = self.wheel.forces_moving(
             speed,
             motion,
             d.wheel_torque_nm,
             u.brake_torque_command_nm,
             &u.road,
         );
+        let mut slip_power = forces.slip_force_n * speed;
+        if forces.slip_force_n != 0.0 {
+            // Beyond the grip the wheels slip: see [`Plant::slipping_driveline`].
+            d = self.slipping_driveline(engine_speed, speed, u.gear, &u.road);
+            forces = self.wheel.forces_moving(
+                speed,
+                motion,
+                d.wheel_torque_nm,
+                u.brake_torque_command_nm,
+                &u.road,
+            );
+            slip_power = d.wheel_torque_nm * d.wheel_speed_rad_s - forces.tractive_force_n * speed;
+        }
         let acceleration = forces.net_force_n / self.body.mass_kg;
         let engine_power = engine.torque_nm * engine_speed;
         let pump_power = d.pump_torque_nm * engine_speed;
@@ -243,7 +313,7 @@ impl Plant {
         dx[state::CONVERTER_LOSS] = pump_power - turbine_power;
         dx[state::TRANSMISSION_LOSS] = turbine_power - output_power;
         dx[state::DIFFERENTIAL_LOSS] = output_power - d.wheel_torque_nm * d.wheel_speed_rad_s;
-        dx[state::TIRE_SLIP_LOSS] = forces.slip_force_n * speed;
+        dx[state::TIRE_SLIP_LOSS] = slip_power;
         dx[state::WHEEL_WORK] = wheel_power;
         dx[state::WHEEL_TRACTION_WORK] = wheel_power.max(0.0);
         dx[state::BRAKE] = -forces.brake_force_n * speed;
@@ -273,10 +343,11 @@ impl Plant {
     /// radius): `J G a = T_e - T_c` and `M a = k T_c + F_road`, so
     /// `a = (k T_e + F_road) / (M + k J G)`. The direction of power flow is that of `T_c`,
     /// which is positive exactly when the car alone would fall behind the engine alone
-    /// (`F_road / M < T_e / (J G)`). Beyond the grip the tractive force is the grip and
-    /// `a = (grip + F_road) / M`. The clutch is never engaged with the brakes applied, so
+    /// (`F_road / M < T_e / (J G)`). The clutch is never engaged with the brakes applied, so
     /// `F_road` (drag, rolling, grade) does not depend on the drive. `None` in neutral (never
-    /// engaged there).
+    /// engaged there) and beyond the grip: the clutch cannot hold slipping wheels to the
+    /// engine, so it opens while they slip and the open converter's rates apply (see
+    /// [`Plant::lockup_after`] and [`Plant::advance`]).
     fn rates_locked(&self, x: &State, u: &Inputs, motion: f64) -> Option<(State, Signals)> {
         let gearing = self.transmission.gearing(u.gear)?;
         let engine_speed = x[state::ENGINE_SPEED];
@@ -304,13 +375,13 @@ impl Plant {
             } else {
                 1.0 / efficiency
             };
-        let mut acceleration = (force_per_torque * engine.torque_nm + road)
+        let acceleration = (force_per_torque * engine.torque_nm + road)
             / (mass + force_per_torque * inertia * turbine_per_speed);
         let grip = self.wheel.tire_road_friction * u.road.normal_force_n;
         let drive =
             force_per_torque * (engine.torque_nm - inertia * turbine_per_speed * acceleration);
         if drive.abs() > grip {
-            acceleration = (grip.copysign(drive) + road) / mass;
+            return None;
         }
         let clutch_torque = engine.torque_nm - inertia * turbine_per_speed * acceleration;
         let output_torque = gearing.output_torque(clutch_torque, turbine_speed);
@@ -378,7 +449,7 @@ impl Plant {
         let turbine_speed = gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
         if before == Some(u.gear) {
             let holds = turbine_speed >= lockup.engage_speed_rad_s - LOCKUP_RELEASE_BAND_RAD_S;
-            return holds.then_some(u.gear);
+            return (holds && self.locked_within_grip(x, u)).then_some(u.gear);
         }
         let engine_speed = x[state::ENGINE_SPEED];
         let near_coupling = if turbine_speed <= engine_speed {
@@ -386,7 +457,16 @@ impl Plant {
         } else {
             engine_speed >= lockup.engage_speed_ratio * turbine_speed
         };
-        (turbine_speed >= lockup.engage_speed_rad_s && near_coupling).then_some(u.gear)
+        (turbine_speed >= lockup.engage_speed_rad_s
+            && near_coupling
+            && self.locked_within_grip(x, u))
+        .then_some(u.gear)
+    }
+
+    /// True when the locked driveline at `x` stays within the grip (the clutch neither engages
+    /// nor holds on slipping wheels).
+    fn locked_within_grip(&self, x: &State, u: &Inputs) -> bool {
+        self.rates_locked(x, u, motion_of(x)).is_some()
     }
 
     /// Engages the lock-up clutch in `gear`: an inelastic coupling of the engine to the car.
@@ -530,7 +610,24 @@ impl Plant {
             // engine backwards.
             x[state::ENGINE_SPEED] = x[state::ENGINE_SPEED].max(0.0);
         }
+        // A stage beyond the grip took the open converter's rates (see `Plant::rates_locked`),
+        // so the engine has left the wheels: the clutch is open for the next step, and engages
+        // again by the usual rule (an inelastic coupling) once the grip holds.
+        if locked && !self.engine_tied_to_wheels(&x, u) {
+            *lockup = None;
+        }
         x
+    }
+
+    /// True when the engine turns with the turbine tied to the rolling wheels, to round-off.
+    fn engine_tied_to_wheels(&self, x: &State, u: &Inputs) -> bool {
+        let Some(gearing) = self.transmission.gearing(u.gear) else {
+            return false;
+        };
+        let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
+        let turbine_speed = gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+        let engine_speed = x[state::ENGINE_SPEED];
+        (engine_speed - turbine_speed).abs() <= LOCKUP_TIE_TOLERANCE * engine_speed.abs().max(1.0)
     }
 }
 
@@ -546,6 +643,10 @@ fn motion_of(x: &State) -> f64 {
     let v = x[state::VEHICLE_SPEED];
     if v == 0.0 { 0.0 } else { v.signum() }
 }
+
+/// Bound on the bisections of the slipping wheel speed: it halves the bracket to round-off
+/// in about 60.
+const MAX_SLIP_BISECTIONS: usize = 200;
 
 /// ode3's amplification of a decaying mode, `1 + z + z^2/2 + z^3/6` with `z = -h lambda`,
 /// stays in [0, 1) (stable and without overshoot) up to `h lambda` = 1.5; it is unstable beyond

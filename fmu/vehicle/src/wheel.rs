@@ -3,7 +3,9 @@
 //!
 //! - The drive force (driveline torque / radius) and the brake force together are limited to the
 //!   grip `mu M g cos(a)`: drive force beyond the grip is lost in tyre slip, and the brakes
-//!   cannot take more than the grip left after the drive force.
+//!   cannot take more than the grip left after the drive force. (The plant does not leave it
+//!   there: beyond the grip it lets the wheels slip, solving for the wheel speed at which the
+//!   driveline torque is the grip's, so the drive it passes here is within the grip.)
 //! - The brake torque command is limited to `0..max_brake_torque_nm`.
 //! - Brakes and rolling resistance are friction: while the car moves they act against the
 //!   motion with their full (kinetic) value; at standstill they are static reactions. If the
@@ -55,7 +57,8 @@ impl Wheel {
         })
     }
 
-    /// Wheel speed for a vehicle speed (no slip in the speed: the slip limit acts on force).
+    /// The rolling wheel speed for a vehicle speed, `v / r` (the plant finds the speed of
+    /// slipping wheels from the driveline).
     #[inline]
     pub fn speed_rad_s(&self, vehicle_speed_m_s: f64) -> f64 {
         vehicle_speed_m_s / self.radius_m
