@@ -327,6 +327,10 @@ fn run_cycle(args: &RunArgs, cycle: Cycle, out: &Path) -> Result<()> {
     setup.stop_s = args.stop;
     setup.output_interval_s = args.output_interval;
     setup.vehicle_file = args.vehicle.clone();
+    // Refuse a bad vehicle file here, in one line, rather than from inside both FMUs.
+    if let Some(file) = &args.vehicle {
+        VehicleData::from_path(file)?;
+    }
     setup.record = args.record.clone();
     setup.parameters = args
         .params
