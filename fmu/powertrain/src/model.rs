@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use vehicle::body::RoadConditions;
 
 use crate::parameters::{self, Settings};
-use crate::plant::{Inputs, LockupState, Plant, State, state};
+use crate::plant::{self, Inputs, LockupState, Plant, State, state};
 use crate::variables::{MODEL_INFO, vr};
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -207,6 +207,16 @@ impl fmi2::Model for Powertrain {
             .as_mut()
             .ok_or_else(|| Failure::Error("doStep before initialization".to_string()))?;
         let inputs = running.inputs(store).map_err(Failure::Error)?;
+        let substeps = plant::substep_count(step, running.settings.solver_step_s);
+        if substeps > plant::MAX_SUBSTEPS_PER_STEP {
+            // Refused rather than computed for hours: the importer may retry with a smaller step.
+            return Err(Failure::Discard(format!(
+                "a communication step of {step} s needs {substeps} substeps of solver.step = {} s, \
+                 more than {}",
+                running.settings.solver_step_s,
+                plant::MAX_SUBSTEPS_PER_STEP
+            )));
+        }
         running.state = running.plant.advance(
             &running.state,
             &mut running.lockup,

@@ -667,6 +667,9 @@ pub fn stable_substep_count(h: f64, stiffness: f64) -> usize {
     }
 }
 
+/// The most substeps one communication step may take (10 000 s at the default 0.01 s).
+pub const MAX_SUBSTEPS_PER_STEP: usize = 1_000_000;
+
 /// The number of equal substeps, each at most `max_substep_s`, covering `h` exactly (a step a
 /// hair over a multiple of the substep, from rounding, does not add one).
 pub fn substep_count(h: f64, max_substep_s: f64) -> usize {

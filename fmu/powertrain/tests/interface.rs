@@ -196,3 +196,23 @@ fn model_state_round_trips_through_serde() {
     restored.run_until(3.0);
     assert_eq!(restored.get(vr::VEHICLE_SPEED), later);
 }
+
+/// A communication step far longer than the solver step allows is discarded at once, not
+/// computed for hours (the importer may retry with a smaller step).
+#[test]
+fn a_step_needing_too_many_substeps_is_discarded_at_once() {
+    let mut sim = Sim::new(|_| {});
+    sim.step = 1e300;
+    let started = std::time::Instant::now();
+    match sim.try_step() {
+        Err(Failure::Discard(message)) => assert!(message.contains("substeps"), "{message}"),
+        other => panic!("expected a discard, got {other:?}"),
+    }
+    let mut tiny = Sim::new(|s| s.set(vr::SOLVER_STEP, 1e-300));
+    assert!(matches!(tiny.try_step(), Err(Failure::Discard(_))));
+    assert!(started.elapsed().as_secs() < 5);
+    // An ordinary long step still runs: 100 s in one call is 10 000 substeps.
+    let mut long = Sim::new(|_| {});
+    long.step = 100.0;
+    long.try_step().unwrap();
+}
