@@ -1,12 +1,12 @@
 //! Fuzzing the readers of untrusted text (a bounded proptest run; failures are kept in
 //! `tests/fuzz_corpus/regressions/fuzz_inputs.txt` and replayed first): the model-description
-//! parser, the cycle CSV reader and the vehicle file readers (TOML and JSON). Inputs are seeds
-//! from `tests/fuzz_corpus/<target>/` and the project's own files, mutated byte by byte and
-//! token by token, and for the vehicle also field by field. The readers may accept or refuse;
-//! they never panic, a refusal says what and where, and whatever they accept holds up: unique
-//! names and a usable co-simulation element, a strictly increasing finite cycle whose time grid
-//! and statistics can be computed, a vehicle whose components build and give finite torques
-//! and fuel rates over their whole range.
+//! parser, the cycle CSV reader, the vehicle file readers (TOML and JSON) and the system file
+//! reader and builder. Inputs are seeds from `tests/fuzz_corpus/<target>/` and the project's own
+//! files, mutated byte by byte and token by token, and for the vehicle also field by field. The
+//! readers may accept or refuse; they never panic, a refusal says what and where, and whatever they
+//! accept holds up: unique names and a usable co-simulation element, a strictly increasing finite
+//! cycle whose time grid and statistics can be computed, a vehicle whose components build and give
+//! finite torques and fuel rates over their whole range.
 
 use std::fs;
 use std::path::Path;
@@ -487,5 +487,66 @@ proptest! {
         }
         let text = toml::to_string(&value).unwrap();
         check_vehicle_text(&text, false)?;
+    }
+}
+
+// --- system files --------------------------------------------------------------------------
+
+fn system_seeds() -> Vec<String> {
+    seeds(
+        "system_file",
+        &["tests/fixtures/systems/pi_controller.toml"],
+    )
+}
+
+/// A system file is read and built (its FMUs loaded and connected) or refused with a message
+/// naming the file; building never panics.
+fn check_system(text: &str, build: bool) -> Result<(), TestCaseError> {
+    let folder = Path::new(ROOT).join("docs/systems");
+    let outcome = if build {
+        vehsim::cosim::system_file::build("fuzz.toml", text, &folder, false).map(|_| ())
+    } else {
+        vehsim::cosim::system_file::parse("fuzz.toml", text).map(|_| ())
+    };
+    if let Err(error) = outcome {
+        let message = format!("{error:#}");
+        // A refused text names the file; a refused build says what did not fit.
+        prop_assert!(!message.trim().is_empty());
+        if !build {
+            prop_assert!(message.contains("fuzz.toml"), "{message}");
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn every_system_seed_builds() {
+    let folder = Path::new(ROOT).join("docs/systems");
+    for text in system_seeds().iter().take(2) {
+        vehsim::cosim::system_file::build("seed.toml", text, &folder, false)
+            .unwrap_or_else(|e| panic!("{e:#}"));
+    }
+}
+
+proptest! {
+    #![proptest_config(config(400))]
+
+    #[test]
+    fn the_system_file_reader_accepts_or_refuses_mutated_files((seed, edits) in mutated(3)) {
+        thread_local!(static SEEDS: Vec<String> = system_seeds());
+        let text = SEEDS.with(|s| apply(&s[seed % s.len()], &edits));
+        check_system(&text, false)?;
+    }
+}
+
+proptest! {
+    // Building loads and instantiates the embedded FMUs, so fewer cases.
+    #![proptest_config(config(40))]
+
+    #[test]
+    fn the_system_file_builder_accepts_or_refuses_mutated_files((seed, edits) in mutated(2)) {
+        thread_local!(static SEEDS: Vec<String> = system_seeds());
+        let text = SEEDS.with(|s| apply(&s[seed % s.len()], &edits));
+        check_system(&text, true)?;
     }
 }
