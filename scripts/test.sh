@@ -87,6 +87,9 @@ check fmt cargo fmt --all --check
 check clippy cargo clippy --workspace --all-targets -- -D warnings
 # Release: the closed-loop car tests simulate whole drive cycles, and the release build of the
 # dependencies is already there from packaging the FMUs.
+# The property-based fuzz tests draw their cases from this seed, so a CI run is reproducible;
+# set PROPTEST_RNG_SEED (and PROPTEST_CASES) to explore other cases.
+export PROPTEST_RNG_SEED="${PROPTEST_RNG_SEED:-20261213}"
 check cargo-test cargo test --workspace --release
 check pytest pytest_fmpy
 

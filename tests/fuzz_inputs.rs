@@ -344,9 +344,10 @@ fn vehicle_seeds() -> Vec<String> {
 /// field) and run over its whole range with finite results.
 fn check_accepted_vehicle(data: &VehicleData) -> Result<(), TestCaseError> {
     prop_assert!(data.validate().is_ok());
-    // Building may still refuse what the file-level validation let through (found by this
-    // harness: a fuel-map value of 1.8e308 passes validation, and the extrapolated zero-torque
-    // fuel row overflows): a refusal naming the field, never a panic.
+    // Building may still refuse what the file-level validation let through (before the file
+    // check bounded every figure to 1e9 in magnitude, this harness found a fuel-map value of
+    // 1.8e308 that overflowed the extrapolated zero-torque fuel row): a refusal naming the
+    // field, never a panic.
     let (engine, converter) = match (
         Engine::new(&data.engine),
         TorqueConverter::new(&data.torque_converter),

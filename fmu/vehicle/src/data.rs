@@ -313,8 +313,27 @@ impl VehicleData {
     }
 }
 
+/// No figure of a car comes near this in SI units or in the units of the field names; larger
+/// numbers are typing mistakes, and products of them (K n^2 TR, v^3) would overflow.
+pub const PLAUSIBLE_MAGNITUDE: f64 = 1e9;
+
+/// Finite and at most [`PLAUSIBLE_MAGNITUDE`] in magnitude, or the error naming `field`.
+fn plausible(field: &str, value: f64) -> Result<(), DataError> {
+    if !value.is_finite() {
+        Err(DataError::invalid(field, "is not finite"))
+    } else if value.abs() > PLAUSIBLE_MAGNITUDE {
+        Err(DataError::invalid(
+            field,
+            format!("must be at most {PLAUSIBLE_MAGNITUDE:e} in magnitude, got {value}"),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 fn positive(field: &str, value: f64) -> Result<(), DataError> {
-    if value.is_finite() && value > 0.0 {
+    plausible(field, value)?;
+    if value > 0.0 {
         Ok(())
     } else {
         Err(DataError::invalid(
@@ -325,7 +344,8 @@ fn positive(field: &str, value: f64) -> Result<(), DataError> {
 }
 
 fn non_negative(field: &str, value: f64) -> Result<(), DataError> {
-    if value.is_finite() && value >= 0.0 {
+    plausible(field, value)?;
+    if value >= 0.0 {
         Ok(())
     } else {
         Err(DataError::invalid(
@@ -361,10 +381,11 @@ fn axis(field: &str, values: &[f64]) -> Result<(), DataError> {
                 TableError::LengthMismatch { .. } => e.to_string(),
             };
             DataError::invalid(field, problem)
-        })
+        })?;
+    all(field, values, plausible)
 }
 
-/// `values` has one finite entry per breakpoint of `axis_field`.
+/// `values` has one plausible entry per breakpoint of `axis_field`.
 fn same_length(
     field: &str,
     values: &[f64],
@@ -380,10 +401,7 @@ fn same_length(
             ),
         ));
     }
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(i) => Err(DataError::invalid(format!("{field}[{i}]"), "is not finite")),
-        None => Ok(()),
-    }
+    all(field, values, plausible)
 }
 
 fn all(
@@ -450,7 +468,8 @@ impl EngineData {
         }
         positive("engine.inertia_kg_m2", self.inertia_kg_m2)?;
         positive("engine.idle_speed_rpm", self.idle_speed_rpm)?;
-        if self.max_speed_rpm.is_nan() || self.max_speed_rpm <= self.idle_speed_rpm {
+        plausible("engine.max_speed_rpm", self.max_speed_rpm)?;
+        if self.max_speed_rpm <= self.idle_speed_rpm {
             return Err(DataError::invalid(
                 "engine.max_speed_rpm",
                 format!(
@@ -661,6 +680,26 @@ mod tests {
             * car.body.gravity_m_per_s2
             * car.wheel.radius_m;
         assert!((car.wheel.max_brake_torque_nm - grip_torque).abs() < 1.0);
+    }
+
+    /// Found by fuzzing: a torque ratio of 1.8e308 passed and made the turbine torque infinite.
+    #[test]
+    fn implausibly_large_figures_are_refused_naming_the_field() {
+        let mut car = VehicleData::reference();
+        car.torque_converter.torque_ratio[3] = f64::MAX;
+        assert_eq!(
+            invalid_message(&car),
+            format!(
+                "vehicle data: torque_converter.torque_ratio[3] must be at most 1e9 in magnitude, got {}",
+                f64::MAX
+            )
+        );
+        let mut car = VehicleData::reference();
+        car.engine.fuel_rate_g_per_s[2][5] = 1.0e300;
+        assert!(invalid_message(&car).contains("engine.fuel_rate_g_per_s"));
+        let mut car = VehicleData::reference();
+        car.engine.map_speed_rpm[11] = 1.0e12;
+        assert!(invalid_message(&car).contains("engine.map_speed_rpm[11]"));
     }
 
     #[test]
