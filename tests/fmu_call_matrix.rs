@@ -372,18 +372,6 @@ fn assert_in_state(instance: &RawInstance, state: State, context: &str) {
     }
 }
 
-fn checked_functions() -> impl Iterator<Item = Function> {
-    Function::ALL.into_iter().filter(|f| {
-        !matches!(
-            f,
-            Function::GetTypesPlatform
-                | Function::GetVersion
-                | Function::Instantiate
-                | Function::FreeInstance
-        )
-    })
-}
-
 #[test]
 fn every_function_in_every_state_follows_the_standard_on_both_fmus() {
     for name in FMU_NAMES {
@@ -391,7 +379,7 @@ fn every_function_in_every_state_follows_the_standard_on_both_fmus() {
         let saved = saved(&fmu);
         assert!(saved.time > 0.0);
         let mut cells = 0;
-        for function in checked_functions() {
+        for function in fmu_support::instance_functions() {
             for state in REACHABLE {
                 let context = format!("{name}: {} in {state:?}", function.name());
                 let instance = instance_in(&fmu, state);

@@ -14,6 +14,7 @@
 mod fmu_support;
 
 use std::ptr;
+use std::sync::LazyLock;
 
 use fmi2::state::{Function, State};
 use fmi2::sys::*;
@@ -23,38 +24,7 @@ use proptest::test_runner::{Config, FileFailurePersistence};
 use vehsim::fmi::ValueType;
 
 /// The functions with an instance argument and a status result.
-const FUNCTIONS: [Function; 30] = [
-    Function::SetDebugLogging,
-    Function::SetupExperiment,
-    Function::EnterInitializationMode,
-    Function::ExitInitializationMode,
-    Function::Terminate,
-    Function::Reset,
-    Function::GetReal,
-    Function::GetInteger,
-    Function::GetBoolean,
-    Function::GetString,
-    Function::SetReal,
-    Function::SetInteger,
-    Function::SetBoolean,
-    Function::SetString,
-    Function::GetFMUstate,
-    Function::SetFMUstate,
-    Function::FreeFMUstate,
-    Function::SerializedFMUstateSize,
-    Function::SerializeFMUstate,
-    Function::DeSerializeFMUstate,
-    Function::GetDirectionalDerivative,
-    Function::SetRealInputDerivatives,
-    Function::GetRealOutputDerivatives,
-    Function::DoStep,
-    Function::CancelStep,
-    Function::GetStatus,
-    Function::GetRealStatus,
-    Function::GetIntegerStatus,
-    Function::GetBooleanStatus,
-    Function::GetStringStatus,
-];
+static FUNCTIONS: LazyLock<Vec<Function>> = LazyLock::new(fmu_support::instance_functions);
 
 /// One call: which function, and the raw material for its arguments.
 #[derive(Clone, Debug)]

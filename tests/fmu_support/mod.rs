@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::ptr;
 use std::sync::Mutex;
 
+use fmi2::state::Function;
 use fmi2::sys::*;
 use vehsim::fmi::{Causality, Fmu, ModelDescription, ScalarVariable, ValueType, Variability};
 
@@ -528,4 +529,21 @@ pub fn recording_logger() -> fmi2CallbackLogger {
             ),
         >(record)
     })
+}
+
+/// The fmi2 functions that take an instance (all but GetTypesPlatform, GetVersion, Instantiate
+/// and FreeInstance), in the standard's order.
+pub fn instance_functions() -> Vec<Function> {
+    Function::ALL
+        .into_iter()
+        .filter(|f| {
+            !matches!(
+                f,
+                Function::GetTypesPlatform
+                    | Function::GetVersion
+                    | Function::Instantiate
+                    | Function::FreeInstance
+            )
+        })
+        .collect()
 }
