@@ -2,8 +2,8 @@
 //! this table.
 
 use fmi2::{
-    BaseUnit, Causality, DefaultExperiment, DisplayUnit, Initial, Kind, ModelInfo, Start, Unit,
-    Variability, Variable,
+    Causality, DefaultExperiment, Initial, Kind, ModelInfo, Start, Unit, Variability, Variable,
+    units,
 };
 
 /// Value references: dense, 0 = `time`.
@@ -15,34 +15,7 @@ pub mod vr {
     pub const LOOK_AHEAD_TIME: u32 = 4;
 }
 
-pub static UNITS: [Unit; 3] = [
-    Unit {
-        name: "1",
-        base: BaseUnit::ONE,
-        display_units: &[],
-    },
-    Unit {
-        name: "s",
-        base: BaseUnit {
-            s: 1,
-            ..BaseUnit::ONE
-        },
-        display_units: &[],
-    },
-    Unit {
-        name: "m/s",
-        base: BaseUnit {
-            m: 1,
-            s: -1,
-            ..BaseUnit::ONE
-        },
-        display_units: &[DisplayUnit {
-            name: "km/h",
-            factor: 3.6,
-            offset: 0.0,
-        }],
-    },
-];
+pub static UNITS: [Unit; 3] = [units::DIMENSIONLESS, units::SECOND, units::METRE_PER_SECOND];
 
 const fn output(
     name: &'static str,

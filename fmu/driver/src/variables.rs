@@ -3,8 +3,8 @@
 //! `modelDescription/driver.xml` is generated from this table.
 
 use fmi2::{
-    BaseUnit, Causality, DefaultExperiment, DisplayUnit, Initial, Kind, ModelInfo, Start, Unit,
-    Variability, Variable,
+    BaseUnit, Causality, DefaultExperiment, Initial, Kind, ModelInfo, Start, Unit, Variability,
+    Variable, units,
 };
 use vehicle::units::RAD_PER_S_PER_RPM;
 
@@ -53,51 +53,19 @@ pub const REFERENCE_IDLE_SPEED: f64 = 800.0 * RAD_PER_S_PER_RPM;
 /// The reference vehicle's `wheel.max_brake_torque_nm`, the start value of `brake.maxTorque`.
 pub const REFERENCE_BRAKE_MAX_TORQUE: f64 = 5150.0;
 
-const fn base(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
-    BaseUnit {
-        kg,
-        m,
-        s,
-        rad,
-        ..BaseUnit::ONE
-    }
-}
-
-const fn unit(name: &'static str, base: BaseUnit) -> Unit {
-    Unit {
-        name,
-        base,
-        display_units: &[],
-    }
-}
-
 pub static UNITS: [Unit; 10] = [
-    unit("1", base(0, 0, 0, 0)),
-    unit("s", base(0, 0, 1, 0)),
-    Unit {
-        display_units: &[DisplayUnit {
-            name: "km/h",
-            factor: 3.6,
-            offset: 0.0,
-        }],
-        ..unit("m/s", base(0, 1, -1, 0))
-    },
-    Unit {
-        display_units: &[DisplayUnit {
-            name: "rpm",
-            factor: 1.0 / RAD_PER_S_PER_RPM,
-            offset: 0.0,
-        }],
-        ..unit("rad/s", base(0, 0, -1, 1))
-    },
-    unit("N.m", base(1, 2, -2, 0)),
+    units::DIMENSIONLESS,
+    units::SECOND,
+    units::METRE_PER_SECOND,
+    units::RADIAN_PER_SECOND,
+    units::NEWTON_METRE,
     // Driver gains: pedal per m/s, per m, per m/s2.
-    unit("s/m", base(0, -1, 1, 0)),
-    unit("1/m", base(0, -1, 0, 0)),
-    unit("s2/m", base(0, -1, 2, 0)),
+    Unit::new("s/m", BaseUnit::si(0, -1, 1, 0)),
+    Unit::new("1/m", BaseUnit::si(0, -1, 0, 0)),
+    Unit::new("s2/m", BaseUnit::si(0, -1, 2, 0)),
     // Governor gains: N.m per rad/s, per rad.
-    unit("N.m/(rad/s)", base(1, 2, -1, -1)),
-    unit("N.m/rad", base(1, 2, -2, -1)),
+    Unit::new("N.m/(rad/s)", BaseUnit::si(1, 2, -1, -1)),
+    Unit::new("N.m/rad", BaseUnit::si(1, 2, -2, -1)),
 ];
 
 const fn input(

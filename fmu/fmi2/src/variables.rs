@@ -173,6 +173,22 @@ impl BaseUnit {
         factor: 1.0,
         offset: 0.0,
     };
+
+    /// A coherent SI unit with the given exponents of kg, m, s and rad.
+    pub const fn si(kg: i32, m: i32, s: i32, rad: i32) -> BaseUnit {
+        BaseUnit {
+            kg,
+            m,
+            s,
+            rad,
+            ..BaseUnit::ONE
+        }
+    }
+
+    /// The same dimensions, `factor` times the SI unit (e.g. g = 0.001 kg).
+    pub const fn scaled(self, factor: f64) -> BaseUnit {
+        BaseUnit { factor, ..self }
+    }
 }
 
 impl Default for BaseUnit {
@@ -195,6 +211,44 @@ pub struct Unit {
     pub name: &'static str,
     pub base: BaseUnit,
     pub display_units: &'static [DisplayUnit],
+}
+
+impl Unit {
+    /// A unit without display units.
+    pub const fn new(name: &'static str, base: BaseUnit) -> Unit {
+        Unit {
+            name,
+            base,
+            display_units: &[],
+        }
+    }
+}
+
+/// Units many models share, defined once.
+pub mod units {
+    use super::{BaseUnit, DisplayUnit, Unit};
+
+    pub const DIMENSIONLESS: Unit = Unit::new("1", BaseUnit::ONE);
+    pub const SECOND: Unit = Unit::new("s", BaseUnit::si(0, 0, 1, 0));
+    /// m/s, displayed in km/h.
+    pub const METRE_PER_SECOND: Unit = Unit {
+        display_units: &[DisplayUnit {
+            name: "km/h",
+            factor: 3.6,
+            offset: 0.0,
+        }],
+        ..Unit::new("m/s", BaseUnit::si(0, 1, -1, 0))
+    };
+    /// rad/s, displayed in rpm.
+    pub const RADIAN_PER_SECOND: Unit = Unit {
+        display_units: &[DisplayUnit {
+            name: "rpm",
+            factor: 1.0 / (std::f64::consts::PI / 30.0),
+            offset: 0.0,
+        }],
+        ..Unit::new("rad/s", BaseUnit::si(0, 0, -1, 1))
+    };
+    pub const NEWTON_METRE: Unit = Unit::new("N.m", BaseUnit::si(1, 2, -2, 0));
 }
 
 /// `DefaultExperiment` of the model description.

@@ -3,8 +3,8 @@
 //! `modelDescription/powertrain.xml` is generated from this table.
 
 use fmi2::{
-    BaseUnit, Causality, DefaultExperiment, DisplayUnit, Initial, Kind, ModelInfo, Start, Unit,
-    Variability, Variable,
+    BaseUnit, Causality, DefaultExperiment, Initial, Kind, ModelInfo, Start, Unit, Variability,
+    Variable, units,
 };
 use vehicle::data::VehicleData;
 use vehicle::units::RAD_PER_S_PER_RPM;
@@ -101,64 +101,24 @@ pub const LOCKUP_SPEED_RATIO_DEFAULT: f64 = 0.85;
 pub const LOCKUP_SPEED_DEFAULT_RPM: f64 = 1200.0;
 pub const SOLVER_STEP_MAX_S: f64 = 0.02;
 
-const fn base(kg: i32, m: i32, s: i32, rad: i32, factor: f64) -> BaseUnit {
-    BaseUnit {
-        kg,
-        m,
-        s,
-        a: 0,
-        k: 0,
-        mol: 0,
-        cd: 0,
-        rad,
-        factor,
-        offset: 0.0,
-    }
-}
-
-const fn unit(name: &'static str, base: BaseUnit) -> Unit {
-    Unit {
-        name,
-        base,
-        display_units: &[],
-    }
-}
-
-const RPM: DisplayUnit = DisplayUnit {
-    name: "rpm",
-    factor: 1.0 / RAD_PER_S_PER_RPM,
-    offset: 0.0,
-};
-const KM_PER_H: DisplayUnit = DisplayUnit {
-    name: "km/h",
-    factor: 3.6,
-    offset: 0.0,
-};
-
 pub static UNITS: [Unit; 17] = [
-    unit("1", base(0, 0, 0, 0, 1.0)),
-    unit("s", base(0, 0, 1, 0, 1.0)),
-    unit("m", base(0, 1, 0, 0, 1.0)),
-    unit("m2", base(0, 2, 0, 0, 1.0)),
-    Unit {
-        display_units: &[KM_PER_H],
-        ..unit("m/s", base(0, 1, -1, 0, 1.0))
-    },
-    unit("m/s2", base(0, 1, -2, 0, 1.0)),
-    Unit {
-        display_units: &[RPM],
-        ..unit("rad/s", base(0, 0, -1, 1, 1.0))
-    },
-    unit("kg", base(1, 0, 0, 0, 1.0)),
-    unit("g", base(1, 0, 0, 0, 0.001)),
-    unit("g/s", base(1, 0, -1, 0, 0.001)),
-    unit("kg/m3", base(1, -3, 0, 0, 1.0)),
-    unit("kg.m2", base(1, 2, 0, 0, 1.0)),
-    unit("N", base(1, 1, -2, 0, 1.0)),
-    unit("N.m", base(1, 2, -2, 0, 1.0)),
-    unit("W", base(1, 2, -3, 0, 1.0)),
-    unit("J", base(1, 2, -2, 0, 1.0)),
-    unit("N.m/(rad/s)", base(1, 2, -1, -1, 1.0)),
+    units::DIMENSIONLESS,
+    units::SECOND,
+    Unit::new("m", BaseUnit::si(0, 1, 0, 0)),
+    Unit::new("m2", BaseUnit::si(0, 2, 0, 0)),
+    units::METRE_PER_SECOND,
+    Unit::new("m/s2", BaseUnit::si(0, 1, -2, 0)),
+    units::RADIAN_PER_SECOND,
+    Unit::new("kg", BaseUnit::si(1, 0, 0, 0)),
+    Unit::new("g", BaseUnit::si(1, 0, 0, 0).scaled(0.001)),
+    Unit::new("g/s", BaseUnit::si(1, 0, -1, 0).scaled(0.001)),
+    Unit::new("kg/m3", BaseUnit::si(1, -3, 0, 0)),
+    Unit::new("kg.m2", BaseUnit::si(1, 2, 0, 0)),
+    Unit::new("N", BaseUnit::si(1, 1, -2, 0)),
+    units::NEWTON_METRE,
+    Unit::new("W", BaseUnit::si(1, 2, -3, 0)),
+    Unit::new("J", BaseUnit::si(1, 2, -2, 0)),
+    Unit::new("N.m/(rad/s)", BaseUnit::si(1, 2, -1, -1)),
 ];
 
 const fn input(
