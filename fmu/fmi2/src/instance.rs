@@ -105,8 +105,11 @@ pub(crate) struct Instance<M> {
     guid_hash: [u8; 8],
     /// What the last fmi2GetString returned; the pointers stay valid until the next call.
     strings: Vec<CString>,
-    /// One entry per variable, by value reference.
+    /// One entry per variable, by value reference: what a Set checks.
     access: Box<[Access]>,
+    /// The kind of each variable, by value reference: what a Get checks (kept apart from
+    /// `access` so that the table a Get scans is a few cache lines).
+    kinds: Box<[Kind]>,
 }
 
 impl<M: Model> Instance<M> {
@@ -131,6 +134,7 @@ impl<M: Model> Instance<M> {
             guid_hash: guid_hash(guid),
             strings: Vec::new(),
             access: info.variables.iter().map(Access::of).collect(),
+            kinds: info.variables.iter().map(|v| v.kind).collect(),
         };
         instance.store.real[0] = instance.clock.time();
         Ok(instance)
@@ -272,33 +276,59 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// The store slot of `vr` if it is a variable of `kind`.
-    #[inline]
-    fn readable(&self, vr: u32, kind: Kind) -> Result<usize, Problem> {
-        match self.access.get(vr as usize) {
-            Some(access) if access.kind == kind => Ok(vr as usize),
-            _ => Err(variable::<M>(vr, kind)
-                .err()
-                .unwrap_or_else(|| Problem::error(format!("value reference {vr} refused")))),
+    /// Why `vrs` cannot all be read as `kind`: the first one that is not a variable of that
+    /// kind. Only called once the fast check of a Get has failed.
+    #[cold]
+    #[inline(never)]
+    fn unreadable(&self, vrs: &[u32], kind: Kind) -> Problem {
+        vrs.iter()
+            .find_map(|vr| variable::<M>(*vr, kind).err())
+            .unwrap_or_else(|| Problem::error(format!("value references {vrs:?} refused")))
+    }
+
+    /// Copies `from[vr]` for each of `vrs` into `values`, converted by `convert`, after checking
+    /// that every `vr` is a variable of `kind`. One bounds check and one kind comparison per
+    /// value; the refusal is worked out only when one failed (the values are then undefined,
+    /// as the standard allows for a Get that returns fmi2Error).
+    #[inline(always)]
+    fn copy_out<T: Copy, U>(
+        &self,
+        kind: Kind,
+        from: &[T],
+        vrs: &[u32],
+        values: &mut [U],
+        convert: impl Fn(T) -> U,
+    ) -> Result<(), Problem> {
+        let kinds = &self.kinds[..];
+        // The store has one slot per variable (`Store::fits`); this makes it visible to the
+        // compiler, so that `slot < count` covers both indexings below.
+        let Some(from) = from.get(..kinds.len()) else {
+            return Err(Problem::fatal("the variable store does not fit the table"));
+        };
+        let mut refused = false;
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = *vr as usize;
+            if slot < kinds.len() {
+                refused |= kinds[slot] != kind;
+                *value = convert(from[slot]);
+            } else {
+                refused = true;
+            }
         }
+        if refused {
+            return Err(self.unreadable(vrs, kind));
+        }
+        Ok(())
     }
 
     pub(crate) fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Problem> {
         self.refresh_before_get()?;
-        for (vr, value) in vrs.iter().zip(values) {
-            let slot = self.readable(*vr, Kind::Real)?;
-            *value = self.store.real[slot];
-        }
-        Ok(())
+        self.copy_out(Kind::Real, &self.store.real, vrs, values, |v| v)
     }
 
     pub(crate) fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Problem> {
         self.refresh_before_get()?;
-        for (vr, value) in vrs.iter().zip(values) {
-            let slot = self.readable(*vr, Kind::Integer)?;
-            *value = self.store.integer[slot];
-        }
-        Ok(())
+        self.copy_out(Kind::Integer, &self.store.integer, vrs, values, |v| v)
     }
 
     pub(crate) fn get_boolean(
@@ -307,11 +337,13 @@ impl<M: Model> Instance<M> {
         values: &mut [fmi2Boolean],
     ) -> Result<(), Problem> {
         self.refresh_before_get()?;
-        for (vr, value) in vrs.iter().zip(values) {
-            let slot = self.readable(*vr, Kind::Boolean)?;
-            *value = fmi2Boolean::from(self.store.boolean[slot]);
-        }
-        Ok(())
+        self.copy_out(
+            Kind::Boolean,
+            &self.store.boolean,
+            vrs,
+            values,
+            fmi2Boolean::from,
+        )
     }
 
     /// The strings of `vrs`, kept in the instance until the next fmi2GetString.
@@ -327,32 +359,93 @@ impl<M: Model> Instance<M> {
         Ok(&self.strings)
     }
 
+    /// The store slot of `vr` if it is a variable of `kind`.
+    fn readable(&self, vr: u32, kind: Kind) -> Result<usize, Problem> {
+        match self.kinds.get(vr as usize) {
+            Some(found) if *found == kind => Ok(vr as usize),
+            _ => Err(self.unreadable(&[vr], kind)),
+        }
+    }
+
     // --- set ---------------------------------------------------------------------------------
     // Each Set checks the whole batch first and writes only if every element is accepted.
 
-    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Problem> {
+    /// Whether every element of a Set passes [`Self::accepts`]; `number` gives the value as
+    /// f64 for the range check (Real and Integer; 0 for the other kinds). The checks of one
+    /// element are combined without branches, the loop only accumulates.
+    #[inline(always)]
+    fn accepts_all<T: Copy>(
+        &self,
+        kind: Kind,
+        vrs: &[u32],
+        values: &[T],
+        number: impl Fn(T) -> f64,
+    ) -> bool {
+        let bit = Access::bit(kind, self.state);
+        let access = &self.access[..];
+        let mut accepted = true;
         for (vr, value) in vrs.iter().zip(values) {
-            if !(self.accepts(*vr, Kind::Real, *value) && value.is_finite()) {
-                return Err(self.refusal(*vr, Kind::Real, *value, value));
+            accepted &= match access.get(*vr as usize) {
+                Some(access) => access.accepts(bit, number(*value)),
+                None => false,
+            };
+        }
+        accepted
+    }
+
+    /// Writes an accepted batch: each value into its slot with `write`, the slot marked as
+    /// assigned.
+    #[inline(always)]
+    fn store_all<T: Copy, U>(
+        &mut self,
+        slots_of: impl FnOnce(&mut Store) -> (&mut Vec<U>, &mut Vec<bool>),
+        vrs: &[u32],
+        values: &[T],
+        write: impl Fn(&mut U, T),
+    ) {
+        let count = self.access.len();
+        if matches!(self.state, State::Instantiated | State::InitializationMode) {
+            self.needs_initialize = true;
+        }
+        let (slots, assigned) = slots_of(&mut self.store);
+        // Both have one slot per variable (`Store::fits`), which the accepted value
+        // references are below.
+        let (Some(slots), Some(assigned)) = (slots.get_mut(..count), assigned.get_mut(..count))
+        else {
+            return;
+        };
+        for (vr, value) in vrs.iter().zip(values) {
+            let slot = *vr as usize;
+            if slot < count {
+                write(&mut slots[slot], *value);
+                assigned[slot] = true;
             }
         }
-        for (vr, value) in vrs.iter().zip(values) {
-            self.store.real[*vr as usize] = *value;
+    }
+
+    pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Problem> {
+        if !self.accepts_all(Kind::Real, vrs, values, |v| v) {
+            return Err(self.first_refusal(vrs, values, Kind::Real, |v| v));
         }
-        self.mark_assigned(vrs);
+        self.store_all(
+            |store| (&mut store.real, &mut store.assigned),
+            vrs,
+            values,
+            |slot, v| *slot = v,
+        );
         Ok(())
     }
 
     pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Problem> {
-        for (vr, value) in vrs.iter().zip(values) {
-            if !self.accepts(*vr, Kind::Integer, f64::from(*value)) {
-                return Err(self.refusal(*vr, Kind::Integer, f64::from(*value), value));
-            }
+        if !self.accepts_all(Kind::Integer, vrs, values, f64::from) {
+            return Err(self.first_refusal(vrs, values, Kind::Integer, f64::from));
         }
-        for (vr, value) in vrs.iter().zip(values) {
-            self.store.integer[*vr as usize] = *value;
-        }
-        self.mark_assigned(vrs);
+        self.store_all(
+            |store| (&mut store.integer, &mut store.assigned),
+            vrs,
+            values,
+            |slot, v| *slot = v,
+        );
         Ok(())
     }
 
@@ -363,24 +456,50 @@ impl<M: Model> Instance<M> {
         vrs: &[u32],
         values: &[fmi2Boolean],
     ) -> Result<(), Problem> {
-        for (vr, value) in vrs.iter().zip(values) {
-            if !self.accepts(*vr, Kind::Boolean, 0.0) {
-                return Err(self.refusal(*vr, Kind::Boolean, 0.0, value));
+        // 0 and 1 pass the range check of `Access::accepts` (Booleans have [0, 1]), anything
+        // else fails it and is explained below.
+        let number = |v: fmi2Boolean| f64::from(v);
+        if !self.accepts_all(Kind::Boolean, vrs, values, number) {
+            for (vr, value) in vrs.iter().zip(values) {
+                if !self.accepts(*vr, Kind::Boolean, 0.0) {
+                    return Err(self.refusal(*vr, Kind::Boolean, 0.0, value));
+                }
+                if !matches!(*value, 0 | 1) {
+                    let variable = variable::<M>(*vr, Kind::Boolean)?;
+                    return Err(refused(
+                        variable,
+                        value,
+                        "not fmi2True (1) or fmi2False (0)",
+                    ));
+                }
             }
-            if !matches!(*value, 0 | 1) {
-                let variable = variable::<M>(*vr, Kind::Boolean)?;
-                return Err(refused(
-                    variable,
-                    value,
-                    "not fmi2True (1) or fmi2False (0)",
-                ));
-            }
+            return Err(Problem::error("the values were refused"));
         }
-        for (vr, value) in vrs.iter().zip(values) {
-            self.store.boolean[*vr as usize] = *value == 1;
-        }
-        self.mark_assigned(vrs);
+        self.store_all(
+            |store| (&mut store.boolean, &mut store.assigned),
+            vrs,
+            values,
+            |slot, v| *slot = v == 1,
+        );
         Ok(())
+    }
+
+    /// The refusal of the first element [`Self::accepts`] refuses, explained.
+    #[cold]
+    #[inline(never)]
+    fn first_refusal<T: Copy + std::fmt::Display>(
+        &self,
+        vrs: &[u32],
+        values: &[T],
+        kind: Kind,
+        number: impl Fn(T) -> f64,
+    ) -> Problem {
+        for (vr, value) in vrs.iter().zip(values) {
+            if !self.accepts(*vr, kind, number(*value)) {
+                return self.refusal(*vr, kind, number(*value), value);
+            }
+        }
+        Problem::error("the values were refused")
     }
 
     /// `values` are already checked for NULL and decoded (export.rs); copied into the store.
@@ -388,22 +507,17 @@ impl<M: Model> Instance<M> {
         for vr in vrs {
             self.settable(*vr, Kind::String)?;
         }
-        for (vr, value) in vrs.iter().zip(values) {
-            let slot = &mut self.store.string[*vr as usize];
-            slot.clear();
-            slot.push_str(value);
-        }
-        self.mark_assigned(vrs);
+        // Into the existing strings: no allocation unless a value is longer than the last.
+        self.store_all(
+            |store| (&mut store.string, &mut store.assigned),
+            vrs,
+            values,
+            |slot, value| {
+                slot.clear();
+                slot.push_str(value);
+            },
+        );
         Ok(())
-    }
-
-    fn mark_assigned(&mut self, vrs: &[u32]) {
-        for vr in vrs {
-            self.store.assigned[*vr as usize] = true;
-        }
-        if matches!(self.state, State::Instantiated | State::InitializationMode) {
-            self.needs_initialize = true;
-        }
     }
 
     /// The variable `vr`, if it is of `kind` and [`settable_states`] has the current state;
@@ -438,17 +552,10 @@ impl<M: Model> Instance<M> {
     /// The fast check of every element of a Set: `vr` is a variable of `kind`, settable now,
     /// and `value` (Real or Integer as f64; anything in range for the other kinds) within its
     /// bounds.
-    #[inline]
     fn accepts(&self, vr: u32, kind: Kind, value: f64) -> bool {
-        match self.access.get(vr as usize) {
-            Some(access) => {
-                access.kind == kind
-                    && access.settable_in.contains(self.state)
-                    && access.min <= value
-                    && value <= access.max
-            }
-            None => false,
-        }
+        self.access
+            .get(vr as usize)
+            .is_some_and(|access| access.accepts(Access::bit(kind, self.state), value))
     }
 
     /// Why [`Self::accepts`] refused: the detailed checks, in the order a reader expects.
@@ -658,24 +765,46 @@ pub(crate) const fn settable_states(variable: &Variable) -> States {
     }
 }
 
-/// What every Get/Set checks of a variable, packed small and indexed by value reference (the
+/// What every Set checks of a variable, packed small and indexed by value reference (the
 /// table's `Variable` is looked up again only to explain a refusal).
 #[derive(Clone, Copy, Debug)]
 struct Access {
-    kind: Kind,
-    settable_in: States,
+    /// Finite bounds: within them a value is also finite, so one pair of comparisons checks
+    /// both (NaN fails either). Booleans have [0, 1]: fmi2True and fmi2False.
     min: f64,
     max: f64,
+    /// Bit [`Access::bit`]`(kind, state)` is set for the variable's own kind and each state in
+    /// which it may be set: kind and state are one test.
+    settable: u64,
 }
 
 impl Access {
     fn of(variable: &Variable) -> Access {
-        Access {
-            kind: variable.kind,
-            settable_in: settable_states(variable),
-            min: variable.min.unwrap_or(f64::NEG_INFINITY),
-            max: variable.max.unwrap_or(f64::INFINITY),
-        }
+        let (min, max) = match variable.kind {
+            Kind::Boolean => (0.0, 1.0),
+            _ => (
+                variable.min.unwrap_or(f64::MIN).max(f64::MIN),
+                variable.max.unwrap_or(f64::MAX).min(f64::MAX),
+            ),
+        };
+        let settable = settable_states(variable)
+            .iter()
+            .fold(0, |bits, state| bits | Access::bit(variable.kind, state));
+        Access { min, max, settable }
+    }
+
+    /// The bit of a (kind, state) pair in [`Access::settable`] (4 kinds by 16 state bits).
+    #[inline(always)]
+    fn bit(kind: Kind, state: State) -> u64 {
+        1 << (kind as u32 * 16 + state as u32)
+    }
+
+    /// `value` (Real or Integer as f64, a Boolean as 0 or 1, 0 for a String) may be set into
+    /// this variable by a Set of the kind and in the state of `bit`. Non-short-circuit `&`: no
+    /// branches to mispredict.
+    #[inline(always)]
+    fn accepts(&self, bit: u64, value: f64) -> bool {
+        (self.settable & bit != 0) & (self.min <= value) & (value <= self.max)
     }
 }
 
