@@ -257,18 +257,32 @@ impl Plant {
     /// engaged in the gear `lockup` names (`None`: open).
     #[inline]
     pub fn rates(&self, x: &State, u: &Inputs, lockup: LockupState) -> (State, Signals) {
-        self.rates_moving(x, u, motion_of(x), lockup_engaged(lockup, u))
+        let (engine_speed, speed) = (x[state::ENGINE_SPEED], x[state::VEHICLE_SPEED]);
+        self.rates_moving(
+            engine_speed,
+            speed,
+            u,
+            motion_of(x),
+            lockup_engaged(lockup, u),
+        )
     }
 
-    /// [`Plant::rates`] with the friction acting against `motion` (see
-    /// [`Wheel::forces_moving`]).
-    #[inline]
-    fn rates_moving(&self, x: &State, u: &Inputs, motion: f64, locked: bool) -> (State, Signals) {
-        if locked && let Some(rates) = self.rates_locked(x, u, motion) {
+    /// [`Plant::rates`] at the engine and vehicle speeds (the only states the rates depend
+    /// on), with the friction acting against `motion` (see [`Wheel::forces_moving`]).
+    /// Inlined into its callers so that what a caller drops (the signals in the solver's
+    /// stages) is not computed.
+    #[inline(always)]
+    fn rates_moving(
+        &self,
+        engine_speed: f64,
+        speed: f64,
+        u: &Inputs,
+        motion: f64,
+        locked: bool,
+    ) -> (State, Signals) {
+        if locked && let Some(rates) = self.rates_locked(engine_speed, speed, u, motion) {
             return rates;
         }
-        let engine_speed = x[state::ENGINE_SPEED];
-        let speed = x[state::VEHICLE_SPEED];
         let engine = self
             .engine
             .operate(engine_speed, u.engine_torque_command_nm);
@@ -348,10 +362,15 @@ impl Plant {
     /// engaged there) and beyond the grip: the clutch cannot hold slipping wheels to the
     /// engine, so it opens while they slip and the open converter's rates apply (see
     /// [`Plant::lockup_after`] and [`Plant::advance`]).
-    fn rates_locked(&self, x: &State, u: &Inputs, motion: f64) -> Option<(State, Signals)> {
+    #[inline(always)]
+    fn rates_locked(
+        &self,
+        engine_speed: f64,
+        speed: f64,
+        u: &Inputs,
+        motion: f64,
+    ) -> Option<(State, Signals)> {
         let gearing = self.transmission.gearing(u.gear)?;
-        let engine_speed = x[state::ENGINE_SPEED];
-        let speed = x[state::VEHICLE_SPEED];
         let engine = self
             .engine
             .operate(engine_speed, u.engine_torque_command_nm);
@@ -466,7 +485,9 @@ impl Plant {
     /// True when the locked driveline at `x` stays within the grip (the clutch neither engages
     /// nor holds on slipping wheels).
     fn locked_within_grip(&self, x: &State, u: &Inputs) -> bool {
-        self.rates_locked(x, u, motion_of(x)).is_some()
+        let (engine_speed, speed) = (x[state::ENGINE_SPEED], x[state::VEHICLE_SPEED]);
+        self.rates_locked(engine_speed, speed, u, motion_of(x))
+            .is_some()
     }
 
     /// Engages the lock-up clutch in `gear`: an inelastic coupling of the engine to the car.
@@ -505,17 +526,17 @@ impl Plant {
     }
 
     /// One Bogacki-Shampine (ode3) step of length `h`: three stages, third order. The friction
-    /// direction is the motion at the start of the step for all three stages.
-    #[inline]
+    /// direction is the motion at the start of the step for all three stages. The stages need
+    /// only the two speeds of the intermediate states (the integrals do not feed back).
     fn ode3_step(&self, x: &State, u: &Inputs, h: f64, locked: bool) -> State {
+        const E: usize = state::ENGINE_SPEED;
+        const V: usize = state::VEHICLE_SPEED;
         let motion = motion_of(x);
-        let k1 = self.rates_moving(x, u, motion, locked).0;
-        let k2 = self
-            .rates_moving(&(x + k1 * (0.5 * h)), u, motion, locked)
-            .0;
-        let k3 = self
-            .rates_moving(&(x + k2 * (0.75 * h)), u, motion, locked)
-            .0;
+        let k1 = self.rates_moving(x[E], x[V], u, motion, locked).0;
+        let (e2, v2) = (x[E] + k1[E] * (0.5 * h), x[V] + k1[V] * (0.5 * h));
+        let k2 = self.rates_moving(e2, v2, u, motion, locked).0;
+        let (e3, v3) = (x[E] + k2[E] * (0.75 * h), x[V] + k2[V] * (0.75 * h));
+        let k3 = self.rates_moving(e3, v3, u, motion, locked).0;
         x + (k1 * (2.0 / 9.0) + k2 * (1.0 / 3.0) + k3 * (4.0 / 9.0)) * h
     }
 
