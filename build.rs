@@ -2,9 +2,9 @@
 //!
 //! 1. Compiles the C shim `src/fmi/logger.c` (the variadic FMI 2.0 logger callback, which
 //!    stable Rust cannot define) into the static library `vehsim_fmi2_logger`.
-//! 2. Builds the FMU libraries (`powertrain`, `driver`, `cycle`) in release with a nested cargo
-//!    into `target/fmu-build`, so that a plain `cargo build` of the master is all a fresh clone
-//!    needs.
+//! 2. Builds the FMU libraries (`powertrain`, `driver`, `cycle`) with the workspace's `fmu`
+//!    profile (release without debug information) with a nested cargo into `target/fmu-build`,
+//!    so that a plain `cargo build` of the master is all a fresh clone needs.
 //! 3. Packages them as `target/fmu/<id>.fmu` (`modelDescription.xml` from the committed
 //!    `modelDescription/<id>.xml`, `binaries/linux64/<id>.so`, `resources/` when the FMU crate
 //!    has one), copies the archives into `OUT_DIR` for `include_bytes!`, and sets
@@ -21,6 +21,10 @@ use std::process::Command;
 
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// The cargo profile the FMU libraries are built with (defined in the root Cargo.toml), and so
+/// the folder of `target/fmu-build` they are found in.
+const FMU_PROFILE: &str = "fmu";
 
 /// Model identifier of each FMU; it is also its crate's name and library name.
 const FMU_IDS: [&str; 3] = ["powertrain", "driver", "cycle"];
@@ -75,7 +79,7 @@ fn main() {
     build_fmu_libraries(&root, &build_dir);
     create_dir(&fmu_dir);
     for id in FMU_IDS {
-        let library = build_dir.join("release").join(format!("lib{id}.so"));
+        let library = build_dir.join(FMU_PROFILE).join(format!("lib{id}.so"));
         let fmu = package_fmu(&root, id, &library, &fmu_dir);
         copy(&fmu, &out_dir.join(format!("{id}.fmu")));
     }
@@ -123,14 +127,14 @@ fn target_dir(root: &Path) -> PathBuf {
     }
 }
 
-/// `cargo build --release -p <each FMU> --target-dir <build_dir>`, with its own target dir so
-/// it never waits for the lock the outer cargo holds.
+/// `cargo build --profile fmu -p <each FMU> --target-dir <build_dir>`, with its own target dir
+/// so it never waits for the lock the outer cargo holds.
 fn build_fmu_libraries(root: &Path, build_dir: &Path) {
     let cargo = env::var_os("CARGO").unwrap_or_else(|| OsString::from("cargo"));
     let mut command = Command::new(&cargo);
     command
         .current_dir(root)
-        .args(["build", "--release", "--target-dir"])
+        .args(["build", "--profile", FMU_PROFILE, "--target-dir"])
         .arg(build_dir);
     for id in FMU_IDS {
         command.args(["-p", id]);
@@ -149,7 +153,7 @@ fn build_fmu_libraries(root: &Path, build_dir: &Path) {
     if !output.status.success() {
         eprintln!("{}", String::from_utf8_lossy(&output.stderr));
         panic!(
-            "building the FMU libraries ({}) with a nested `cargo build --release --target-dir {}` failed ({}); its output is above",
+            "building the FMU libraries ({}) with a nested `cargo build --profile {FMU_PROFILE} --target-dir {}` failed ({}); its output is above",
             FMU_IDS.join(", "),
             build_dir.display(),
             output.status

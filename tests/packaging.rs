@@ -149,7 +149,7 @@ fn embedded_library_is_the_fresh_release_build_and_resources_are_current() {
     for id in FMU_IDS {
         let built = target
             .join("fmu-build")
-            .join("release")
+            .join("fmu")
             .join(format!("lib{id}.so"));
         let built = fs::read(&built).unwrap_or_else(|e| panic!("{}: {e}", built.display()));
         let archive: BTreeMap<String, Vec<u8>> = entries(&fmu_path(id)).into_iter().collect();
