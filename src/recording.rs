@@ -68,24 +68,37 @@ impl Recording {
         })
     }
 
+    /// Writes the recording as CSV. Numbers are written in their shortest form that reads back
+    /// bit for bit (whole numbers without a decimal point, others as `ryu` formats them, e.g.
+    /// `0.30000000000000004`, `1e300`), formatted into a byte buffer: `Display` of `f64` cost
+    /// about 870 instructions per number, more than the whole co-simulation of a row.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let file = std::fs::File::create(path)
+        let cannot_write = || format!("cannot write {}", path.display());
+        let mut file = std::fs::File::create(path)
             .with_context(|| format!("cannot create {}", path.display()))?;
-        let mut out = std::io::BufWriter::new(file);
-        write!(out, "time")?;
+        // Written to the file whenever it holds about this many bytes.
+        const CHUNK_BYTES: usize = 1 << 16;
+        let mut out: Vec<u8> = Vec::with_capacity(CHUNK_BYTES + 4096);
+        out.extend_from_slice(b"time");
         for n in &self.names {
-            write!(out, ",{n}")?;
+            out.push(b',');
+            out.extend_from_slice(n.as_bytes());
         }
-        writeln!(out)?;
+        out.push(b'\n');
+        let mut numbers = ryu::Buffer::new();
         for i in 0..self.time.len() {
-            write!(out, "{}", self.time[i])?;
+            push_number(&mut out, &mut numbers, self.time[i]);
             for c in &self.columns {
-                write!(out, ",{}", c[i])?;
+                out.push(b',');
+                push_number(&mut out, &mut numbers, c[i]);
             }
-            writeln!(out)?;
+            out.push(b'\n');
+            if out.len() >= CHUNK_BYTES {
+                file.write_all(&out).with_context(cannot_write)?;
+                out.clear();
+            }
         }
-        out.flush()
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        file.write_all(&out).with_context(cannot_write)?;
         Ok(())
     }
 
@@ -130,6 +143,35 @@ impl Recording {
     }
 }
 
+/// Appends `value` in the shortest text that parses back to the same bits: a whole number of
+/// magnitude below 2^53 as an integer (`3`, `-12`; not -0), anything else as `ryu` writes it
+/// (`0.1`, `-0.0`, `1e-7`, `NaN`, `inf`), all of which Rust, Python and pandas read.
+pub fn push_number(out: &mut Vec<u8>, numbers: &mut ryu::Buffer, value: f64) {
+    const EXACT_INTEGER_LIMIT: f64 = 9_007_199_254_740_992.0; // 2^53
+    if value.fract() == 0.0 && value.abs() < EXACT_INTEGER_LIMIT && !value.is_sign_negative() {
+        push_integer(out, value as u64);
+    } else if value.fract() == 0.0 && value.abs() < EXACT_INTEGER_LIMIT && value != 0.0 {
+        out.push(b'-');
+        push_integer(out, (-value) as u64);
+    } else {
+        out.extend_from_slice(numbers.format(value).as_bytes());
+    }
+}
+
+fn push_integer(out: &mut Vec<u8>, mut value: u64) {
+    let mut digits = [0u8; 20];
+    let mut start = digits.len();
+    loop {
+        start -= 1;
+        digits[start] = b'0' + (value % 10) as u8;
+        value /= 10;
+        if value == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&digits[start..]);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,12 +181,66 @@ mod tests {
         let mut rec = Recording::new(vec!["a.x".into(), "b.y".into()]);
         rec.push(0.0, &[1.0, 0.1 + 0.2]);
         rec.push(0.01, &[-3.5e-12, 1e300]);
+        rec.push(0.02, &[-0.0, 12.0]);
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("r.csv");
         rec.write_csv(&path).unwrap();
         assert_eq!(Recording::read_csv(&path).unwrap(), rec);
-        assert_eq!(rec.column("b.y").unwrap(), &[0.1 + 0.2, 1e300]);
+        assert_eq!(rec.column("b.y").unwrap(), &[0.1 + 0.2, 1e300, 12.0]);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text,
+            "time,a.x,b.y\n0,1,0.30000000000000004\n0.01,-3.5e-12,1e300\n0.02,-0.0,12\n"
+        );
         assert!(rec.require("c.z").unwrap_err().to_string().contains("c.z"));
+    }
+
+    /// Every kind of number is written in a form that reads back bit for bit, whole numbers
+    /// as integers.
+    #[test]
+    fn numbers_are_written_short_and_read_back_exactly() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.0,
+            2.5,
+            0.01,
+            1369.0,
+            0.1 + 0.2,
+            1e-7,
+            -1e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+            9_007_199_254_740_991.0,
+            9_007_199_254_740_992.0,
+            1e16,
+            -1.7976931348623157e308,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut numbers = ryu::Buffer::new();
+        for value in values {
+            let mut out = Vec::new();
+            push_number(&mut out, &mut numbers, value);
+            let text = String::from_utf8(out).unwrap();
+            let back: f64 = text.parse().unwrap();
+            assert_eq!(
+                back.to_bits(),
+                value.to_bits(),
+                "{value:?} written as {text}"
+            );
+        }
+        let mut text = |v: f64| {
+            let mut out = Vec::new();
+            push_number(&mut out, &mut numbers, v);
+            String::from_utf8(out).unwrap()
+        };
+        assert_eq!(text(3.0), "3");
+        assert_eq!(text(-12.0), "-12");
+        assert_eq!(text(-0.0), "-0.0");
+        assert_eq!(text(0.25), "0.25");
+        assert!(text(f64::NAN).parse::<f64>().unwrap().is_nan());
     }
 
     #[test]
