@@ -85,18 +85,27 @@ unsafe fn slice_mut<'a, T>(pointer: *mut T, n: usize, name: &str) -> Result<&'a 
     Ok(unsafe { std::slice::from_raw_parts_mut(pointer, n) })
 }
 
+#[inline(always)]
 fn check_array<T>(pointer: *const T, n: usize, name: &str) -> Result<(), Problem> {
     if pointer.is_null() {
-        return Err(Problem::error(format!(
-            "`{name}` is NULL but {n} elements were given"
-        )));
+        return Err(bad_array(name, n, true));
     }
     if !pointer.is_aligned() || n > isize::MAX as usize / size_of::<T>().max(1) {
-        return Err(Problem::error(format!(
-            "`{name}` is not a valid array of {n} elements"
-        )));
+        return Err(bad_array(name, n, false));
     }
     Ok(())
+}
+
+/// The refusal of an array argument; out of line, so that the checks of every Get/Set cost
+/// a few instructions when they pass.
+#[cold]
+#[inline(never)]
+fn bad_array(name: &str, n: usize, null: bool) -> Problem {
+    Problem::error(if null {
+        format!("`{name}` is NULL but {n} elements were given")
+    } else {
+        format!("`{name}` is not a valid array of {n} elements")
+    })
 }
 
 fn non_null<T>(pointer: *const T, name: &str) -> Result<(), Problem> {

@@ -321,16 +321,19 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline(always)]
     pub(crate) fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Problem> {
         self.refresh_before_get()?;
         self.copy_out(Kind::Real, &self.store.real, vrs, values, |v| v)
     }
 
+    #[inline(always)]
     pub(crate) fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Problem> {
         self.refresh_before_get()?;
         self.copy_out(Kind::Integer, &self.store.integer, vrs, values, |v| v)
     }
 
+    #[inline(always)]
     pub(crate) fn get_boolean(
         &mut self,
         vrs: &[u32],
@@ -423,6 +426,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    #[inline(always)]
     pub(crate) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Problem> {
         if !self.accepts_all(Kind::Real, vrs, values, |v| v) {
             return Err(self.first_refusal(vrs, values, Kind::Real, |v| v));
@@ -436,6 +440,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    #[inline(always)]
     pub(crate) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Problem> {
         if !self.accepts_all(Kind::Integer, vrs, values, f64::from) {
             return Err(self.first_refusal(vrs, values, Kind::Integer, f64::from));
@@ -451,6 +456,7 @@ impl<M: Model> Instance<M> {
 
     /// Only fmi2True (1) and fmi2False (0) are accepted: any other value usually means an
     /// uninitialised or mistyped buffer, so it is refused rather than read as true.
+    #[inline(always)]
     pub(crate) fn set_boolean(
         &mut self,
         vrs: &[u32],
