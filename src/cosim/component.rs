@@ -223,6 +223,42 @@ impl Exchange {
     }
 }
 
+/// How many values there are of each type: the first variables of an [`Exchange`] (and values
+/// of its [`Values`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub real: usize,
+    pub integer: usize,
+    pub boolean: usize,
+}
+
+impl Exchange {
+    /// The length of each list.
+    pub fn counts(&self) -> Counts {
+        Counts {
+            real: self.real.len(),
+            integer: self.integer.len(),
+            boolean: self.boolean.len(),
+        }
+    }
+}
+
+impl Counts {
+    pub fn is_empty(&self) -> bool {
+        self.real == 0 && self.integer == 0 && self.boolean == 0
+    }
+}
+
+/// Which of its bound outputs a [`Component::get_outputs`] reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outputs {
+    /// Only those other components are connected to: of each type, the first
+    /// [`Counts`] given to [`Component::bind`]. The other values keep what they held.
+    Connected,
+    /// Every bound output: the step's row is recorded.
+    All,
+}
+
 /// Values of an [`Exchange`], by type, in its order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Values {
@@ -238,16 +274,6 @@ impl Values {
             real: vec![0.0; exchange.real.len()],
             integer: vec![0; exchange.integer.len()],
             boolean: vec![false; exchange.boolean.len()],
-        }
-    }
-
-    /// The value in `lane` at `slot`, as a Real (Integers exactly, Booleans as 0/1).
-    #[inline]
-    pub(crate) fn as_real(&self, lane: Lane, slot: usize) -> f64 {
-        match lane {
-            Lane::Real => self.real[slot],
-            Lane::Integer => f64::from(self.integer[slot]),
-            Lane::Boolean => f64::from(u8::from(self.boolean[slot])),
         }
     }
 }
@@ -289,6 +315,9 @@ impl ComponentError {
 /// `get_outputs`; [`exit_initialization_mode`](Component::exit_initialization_mode); then per
 /// step `set_inputs`, `do_step`, `get_outputs` (for a [`Role::Source`]: `set_time`,
 /// `get_outputs`); finally [`terminate`](Component::terminate). Dropping the component frees it.
+///
+/// `get_outputs` reads all bound outputs ([`Outputs::All`]) only when the row is recorded;
+/// on the other steps only those the connections need ([`Outputs::Connected`]).
 pub trait Component: Send {
     fn name(&self) -> &str;
 
@@ -299,8 +328,15 @@ pub trait Component: Send {
     }
 
     /// Fix, for the whole run, which variables [`set_inputs`](Component::set_inputs) sets and
-    /// [`get_outputs`](Component::get_outputs) reads, and in which order. Called once, first.
-    fn bind(&mut self, set: &Exchange, get: &Exchange) -> Result<(), ComponentError>;
+    /// [`get_outputs`](Component::get_outputs) reads, and in which order. Of each type, the
+    /// first `connected` of `get` feed connections (read every step), the rest are recorded
+    /// only. Called once, first.
+    fn bind(
+        &mut self,
+        set: &Exchange,
+        get: &Exchange,
+        connected: Counts,
+    ) -> Result<(), ComponentError>;
 
     /// Set a start value or parameter (before initialization). `variable` indexes
     /// [`variables`](Component::variables); the engine has checked the value's type.
@@ -315,8 +351,9 @@ pub trait Component: Send {
     /// Set the bound inputs, `values` in the order given to [`bind`](Component::bind).
     fn set_inputs(&mut self, values: &Values) -> Result<(), ComponentError>;
 
-    /// Read the bound outputs into `values`, in the order given to [`bind`](Component::bind).
-    fn get_outputs(&mut self, values: &mut Values) -> Result<(), ComponentError>;
+    /// Read the bound outputs (all, or only the connected ones) into `values`, in the order
+    /// given to [`bind`](Component::bind).
+    fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError>;
 
     /// Advance from `time` to `time + step`.
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), ComponentError>;

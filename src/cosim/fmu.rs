@@ -3,13 +3,15 @@
 use std::sync::Arc;
 
 use crate::cosim::component::{
-    Causality, Component, ComponentError, Exchange, Type, Value, Values, Variability, Variable,
+    Causality, Component, ComponentError, Counts, Exchange, Outputs, Type, Value, Values,
+    Variability, Variable,
 };
 use crate::fmi::{self, FmiError, Fmu, ImportError, Instance, ModelDescription, VariableKind};
 
 /// An instance of an FMU. Its variables are those of the model description; the variables
 /// exchanged each step are resolved to value references once, in [`Component::bind`], and set
-/// and read with one batched call per type.
+/// and read with one batched call per type (on the steps whose row is not recorded, of the
+/// outputs the connections need only).
 pub struct FmuComponent {
     // Dropped first: the instance is terminated and freed while its FMU is still unpacked.
     instance: Instance,
@@ -19,6 +21,9 @@ pub struct FmuComponent {
     value_references: Vec<u32>,
     set: References,
     get: References,
+    /// Of each type, how many of `get` are read on every step (the connected outputs first).
+    get_connected: Counts,
+    get_all: Counts,
 }
 
 #[derive(Default)]
@@ -66,6 +71,8 @@ impl FmuComponent {
             value_references,
             set: References::default(),
             get: References::default(),
+            get_connected: Counts::default(),
+            get_all: Counts::default(),
             fmu,
         })
     }
@@ -123,6 +130,8 @@ pub fn variable_of(v: &fmi::ScalarVariable) -> Variable {
     }
 }
 
+#[cold]
+#[inline(never)]
 fn failed(e: FmiError) -> ComponentError {
     let message = if e.message.is_empty() {
         format!("returned {}", e.status)
@@ -141,9 +150,26 @@ impl Component for FmuComponent {
         &self.variables
     }
 
-    fn bind(&mut self, set: &Exchange, get: &Exchange) -> Result<(), ComponentError> {
+    fn bind(
+        &mut self,
+        set: &Exchange,
+        get: &Exchange,
+        connected: Counts,
+    ) -> Result<(), ComponentError> {
+        let all = get.counts();
+        if connected.real > all.real
+            || connected.integer > all.integer
+            || connected.boolean > all.boolean
+        {
+            return Err(ComponentError::new(
+                "bind",
+                "more connected outputs than bound outputs",
+            ));
+        }
         self.set = References::of(set, &self.value_references)?;
         self.get = References::of(get, &self.value_references)?;
+        self.get_connected = connected;
+        self.get_all = all;
         Ok(())
     }
 
@@ -195,21 +221,30 @@ impl Component for FmuComponent {
     }
 
     #[inline]
-    fn get_outputs(&mut self, values: &mut Values) -> Result<(), ComponentError> {
+    fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError> {
         let (refs, instance) = (&self.get, &mut self.instance);
-        if !refs.real.is_empty() {
+        let n = match outputs {
+            Outputs::Connected => self.get_connected,
+            Outputs::All => self.get_all,
+        };
+        // `n` is at most the lists' lengths (checked in bind); a buffer too short is refused
+        // by the instance's length check.
+        if n.real != 0 {
+            let values = values.real.get_mut(..n.real).unwrap_or_default();
             instance
-                .get_real(&refs.real, &mut values.real)
+                .get_real(&refs.real[..n.real], values)
                 .map_err(failed)?;
         }
-        if !refs.integer.is_empty() {
+        if n.integer != 0 {
+            let values = values.integer.get_mut(..n.integer).unwrap_or_default();
             instance
-                .get_integer(&refs.integer, &mut values.integer)
+                .get_integer(&refs.integer[..n.integer], values)
                 .map_err(failed)?;
         }
-        if !refs.boolean.is_empty() {
+        if n.boolean != 0 {
+            let values = values.boolean.get_mut(..n.boolean).unwrap_or_default();
             instance
-                .get_boolean(&refs.boolean, &mut values.boolean)
+                .get_boolean(&refs.boolean[..n.boolean], values)
                 .map_err(failed)?;
         }
         Ok(())

@@ -56,7 +56,9 @@
 //! Everything is resolved before the run: value references, per-type buffers, the copies that
 //! implement the connections, the recorded columns. A step does one batched set and one batched
 //! get per type and component, a `doStep`, and copies between buffers: no allocation, no
-//! string work, no map lookups.
+//! string work, no map lookups. The get of a step whose row is not recorded reads only the
+//! outputs the connections need (they come first in each buffer); the recorded-only outputs
+//! are read, in the same call, on the steps whose row is recorded.
 //!
 //! # Errors
 //!
@@ -78,8 +80,8 @@ pub mod system_file;
 mod tests;
 
 pub use component::{
-    Causality, Component, ComponentError, Exchange, Role, Type, Value, Values, Variability,
-    Variable,
+    Causality, Component, ComponentError, Counts, Exchange, Outputs, Role, Type, Value, Values,
+    Variability, Variable,
 };
 pub use fmu::FmuComponent;
 pub use source::CycleSource;

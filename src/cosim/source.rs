@@ -1,7 +1,7 @@
 //! Signal sources: components whose outputs are functions of time only.
 
 use crate::cosim::component::{
-    Causality, Component, ComponentError, Exchange, Role, Value, Values, Variable,
+    Causality, Component, ComponentError, Counts, Exchange, Outputs, Role, Value, Values, Variable,
 };
 use crate::cycle::{Cursor, Cycle, SPEED_AHEAD_S};
 
@@ -14,6 +14,8 @@ pub struct CycleSource {
     variables: Vec<Variable>,
     /// Per bound output slot: which signal it is.
     bound: Vec<Signal>,
+    /// How many of `bound` feed connections (the first ones).
+    connected: usize,
     time: f64,
     speed: Cursor,
     ahead: Cursor,
@@ -45,6 +47,7 @@ impl CycleSource {
             cycle,
             variables,
             bound: Vec::new(),
+            connected: 0,
             speed: Cursor::default(),
             ahead: Cursor::default(),
             grade: Cursor::default(),
@@ -69,7 +72,12 @@ impl Component for CycleSource {
         Role::Source
     }
 
-    fn bind(&mut self, set: &Exchange, get: &Exchange) -> Result<(), ComponentError> {
+    fn bind(
+        &mut self,
+        set: &Exchange,
+        get: &Exchange,
+        connected: Counts,
+    ) -> Result<(), ComponentError> {
         if !set.is_empty() || !get.integer.is_empty() || !get.boolean.is_empty() {
             return Err(ComponentError::new(
                 "bind",
@@ -82,6 +90,7 @@ impl Component for CycleSource {
             .map(|&k| SIGNALS.get(k).map(|s| s.0))
             .collect::<Option<_>>()
             .ok_or_else(|| ComponentError::new("bind", "no such variable"))?;
+        self.connected = connected.real.min(self.bound.len());
         Ok(())
     }
 
@@ -114,9 +123,13 @@ impl Component for CycleSource {
     }
 
     #[inline]
-    fn get_outputs(&mut self, values: &mut Values) -> Result<(), ComponentError> {
+    fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError> {
         let c = &self.cycle;
-        for (value, signal) in values.real.iter_mut().zip(&self.bound) {
+        let bound = match outputs {
+            Outputs::Connected => &self.bound[..self.connected],
+            Outputs::All => &self.bound,
+        };
+        for (value, signal) in values.real.iter_mut().zip(bound) {
             *value = match signal {
                 Signal::Speed => self.speed.interpolate(&c.time_s, &c.speed_mps, self.time),
                 Signal::SpeedAhead => {

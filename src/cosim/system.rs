@@ -5,8 +5,8 @@
 use std::fmt;
 
 use crate::cosim::component::{
-    Causality, Component, ComponentError, Exchange, Lane, Role, Value, Values, Variability,
-    Variable,
+    Causality, Component, ComponentError, Counts, Exchange, Lane, Outputs, Role, Value, Values,
+    Variability, Variable,
 };
 use crate::cosim::names::did_you_mean;
 use crate::recording::Recording;
@@ -435,7 +435,10 @@ impl System {
             Err(error) => return Err(Box::new(RunError { error, recording })),
         };
         recording.reserve(experiment.rows());
-        match run.execute(experiment, &mut recording) {
+        let result = run.execute(experiment, &mut recording);
+        // The rows recorded so far, also when the run failed.
+        run.rows.flush(&mut recording);
+        match result {
             Ok(()) => Ok(recording),
             Err(error) => Err(Box::new(RunError { error, recording })),
         }
@@ -452,18 +455,118 @@ fn article(c: Causality) -> &'static str {
 /// One value copied from an output buffer into an input buffer each step.
 #[derive(Clone, Copy, Debug)]
 struct Transfer {
-    lane: Lane,
     from_component: usize,
     from_slot: usize,
     to_slot: usize,
 }
 
-/// A recorded column: where its value is found in the output buffers.
+/// The copies that feed one component's inputs, by type.
+#[derive(Clone, Debug, Default)]
+struct Feed {
+    real: Vec<Transfer>,
+    integer: Vec<Transfer>,
+    boolean: Vec<Transfer>,
+}
+
+impl Feed {
+    fn lane(&mut self, lane: Lane) -> &mut Vec<Transfer> {
+        match lane {
+            Lane::Real => &mut self.real,
+            Lane::Integer => &mut self.integer,
+            Lane::Boolean => &mut self.boolean,
+        }
+    }
+}
+
+/// Recorded rows on their way into the recording's columns. A row is gathered by copying
+/// whole output buffers into it (one short copy per buffer); when [`CHUNK_ROWS`] rows are held,
+/// and at the end of the run, they are appended to the columns, a column at a time. That costs
+/// half as much as pushing every value of every row into its own column.
+#[derive(Debug)]
+struct Rows {
+    /// Row-major: row `r` is `values[r * width..(r + 1) * width]`.
+    values: Vec<f64>,
+    width: usize,
+    /// Rows held, not yet in the columns.
+    held: usize,
+    /// The output buffers a row is made of, in order.
+    parts: Vec<RowPart>,
+    /// Per recorded column: its value's position in a row.
+    positions: Vec<usize>,
+}
+
+/// Rows held before they are appended to the columns: 64 rows of the car's ~50 values are
+/// 25 KiB, in the first-level cache.
+const CHUNK_ROWS: usize = 64;
+
+/// One output buffer in a row: component `component`'s values of type `lane`, at
+/// `start..start + len` in the row.
 #[derive(Clone, Copy, Debug)]
-struct Column {
+struct RowPart {
     component: usize,
     lane: Lane,
-    slot: usize,
+    start: usize,
+    len: usize,
+}
+
+impl Rows {
+    /// For the recorded `columns`, each (component, lane, slot), in the buffers `get_lists`
+    /// describe.
+    fn plan(columns: &[(usize, Lane, usize)], get_lists: &[Exchange]) -> Rows {
+        let mut parts: Vec<RowPart> = Vec::new();
+        let mut positions = Vec::with_capacity(columns.len());
+        for &(component, lane, slot) in columns {
+            let known = parts
+                .iter()
+                .find(|p| p.component == component && p.lane == lane)
+                .copied();
+            let part = known.unwrap_or_else(|| {
+                let counts = get_lists[component].counts();
+                let len = match lane {
+                    Lane::Real => counts.real,
+                    Lane::Integer => counts.integer,
+                    Lane::Boolean => counts.boolean,
+                };
+                let start = parts.last().map_or(0, |p| p.start + p.len);
+                let part = RowPart {
+                    component,
+                    lane,
+                    start,
+                    len,
+                };
+                parts.push(part);
+                part
+            });
+            positions.push(part.start + slot);
+        }
+        let width = parts.last().map_or(0, |p| p.start + p.len);
+        Rows {
+            values: vec![0.0; width * CHUNK_ROWS],
+            width,
+            held: 0,
+            parts,
+            positions,
+        }
+    }
+
+    /// Append the rows held to the recording's columns.
+    fn flush(&mut self, recording: &mut Recording) {
+        let (values, width, held) = (&self.values, self.width, self.held);
+        for (column, &p) in recording.columns.iter_mut().zip(&self.positions) {
+            column.extend((0..held).map(|r| values[r * width + p]));
+        }
+        self.held = 0;
+    }
+}
+
+/// What a component is asked for each step.
+#[derive(Clone, Copy, Debug, Default)]
+struct Calls {
+    set_inputs: bool,
+    /// Whether it has outputs other components are connected to.
+    get_connected: bool,
+    /// Whether it has any bound output (connected or recorded).
+    get_any: bool,
 }
 
 /// A system resolved into index arrays, so that a step does no lookup, string work or
@@ -474,12 +577,16 @@ struct Run {
     /// Per component: the variables it gets set each step, and their values.
     inputs: Vec<Values>,
     set_lists: Vec<Exchange>,
-    /// Per component: the variables read from it each step, and their values.
+    /// Per component: the variables read from it, and their values. Of each type the connected
+    /// outputs come first (read every step); the recorded-only ones follow (read on the steps
+    /// whose row is recorded).
     outputs: Vec<Values>,
     get_lists: Vec<Exchange>,
+    connected: Vec<Counts>,
+    calls: Vec<Calls>,
     /// Per destination component: the copies feeding its inputs.
-    copies: Vec<Vec<Transfer>>,
-    columns: Vec<Column>,
+    feeds: Vec<Feed>,
+    rows: Rows,
     /// Stepped components in Gauss-Seidel order, and the sources.
     stepped: Vec<usize>,
     sources: Vec<usize>,
@@ -491,7 +598,7 @@ impl Run {
         let n = system.components.len();
         let mut set_lists = vec![Exchange::default(); n];
         let mut get_lists = vec![Exchange::default(); n];
-        let mut copies = vec![Vec::new(); n];
+        let mut feeds = vec![Feed::default(); n];
         let lane_of = |r: VariableRef| {
             let v = system.variable(r);
             v.ty.lane().ok_or_else(|| {
@@ -512,23 +619,28 @@ impl Run {
             }
             let from_slot = get_lists[c.from.component].slot(lane, c.from.variable);
             let to_slot = set_lists[c.to.component].slot(lane, c.to.variable);
-            copies[c.to.component].push(Transfer {
-                lane,
+            feeds[c.to.component].lane(lane).push(Transfer {
                 from_component: c.from.component,
                 from_slot,
                 to_slot,
             });
         }
+        // Everything bound so far feeds a connection; recorded-only outputs go after it.
+        let connected: Vec<Counts> = get_lists.iter().map(Exchange::counts).collect();
         let mut columns = Vec::with_capacity(system.recorded.len());
         for &r in &system.recorded {
             let lane = lane_of(r)?;
             let slot = get_lists[r.component].slot(lane, r.variable);
-            columns.push(Column {
-                component: r.component,
-                lane,
-                slot,
-            });
+            columns.push((r.component, lane, slot));
         }
+        let rows = Rows::plan(&columns, &get_lists);
+        let calls = (0..n)
+            .map(|c| Calls {
+                set_inputs: !set_lists[c].is_empty(),
+                get_connected: !connected[c].is_empty(),
+                get_any: !get_lists[c].is_empty(),
+            })
+            .collect();
         let (sources, mut stepped): (Vec<usize>, Vec<usize>) =
             (0..n).partition(|&i| system.components[i].role() == Role::Source);
         let jacobi = system.coupling == Some(Coupling::Jacobi);
@@ -542,71 +654,129 @@ impl Run {
             start_values: system.start_values,
             set_lists,
             get_lists,
-            copies,
-            columns,
+            connected,
+            calls,
+            feeds,
+            rows,
             stepped,
             sources,
             jacobi,
         })
     }
 
-    fn fail(&self, component: usize, time: f64) -> impl Fn(ComponentError) -> CosimError + '_ {
-        move |e| CosimError::Component {
-            component: self.components[component].name().to_owned(),
+    /// `e` from component `c` at `time`, as the run's error.
+    #[cold]
+    #[inline(never)]
+    fn failure(&self, c: usize, time: f64, e: ComponentError) -> CosimError {
+        CosimError::Component {
+            component: self.components[c].name().to_owned(),
             call: e.call,
             time,
             message: e.message,
         }
     }
 
+    /// `result` of a call into component `c` at `time`.
+    #[inline(always)]
+    fn check(
+        &self,
+        c: usize,
+        time: f64,
+        result: Result<(), ComponentError>,
+    ) -> Result<(), CosimError> {
+        match result {
+            Ok(()) => Ok(()),
+            Err(e) => Err(self.failure(c, time, e)),
+        }
+    }
+
     /// Set `c`'s inputs from the latest outputs it is connected to.
     #[inline]
     fn feed(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
-        let inputs = &mut self.inputs[c];
-        for copy in &self.copies[c] {
-            let from = &self.outputs[copy.from_component];
-            match copy.lane {
-                Lane::Real => inputs.real[copy.to_slot] = from.real[copy.from_slot],
-                Lane::Integer => inputs.integer[copy.to_slot] = from.integer[copy.from_slot],
-                Lane::Boolean => inputs.boolean[copy.to_slot] = from.boolean[copy.from_slot],
-            }
+        let (inputs, feed, outputs) = (&mut self.inputs[c], &self.feeds[c], &self.outputs);
+        for t in &feed.real {
+            inputs.real[t.to_slot] = outputs[t.from_component].real[t.from_slot];
         }
-        if self.set_lists[c].is_empty() {
+        for t in &feed.integer {
+            inputs.integer[t.to_slot] = outputs[t.from_component].integer[t.from_slot];
+        }
+        for t in &feed.boolean {
+            inputs.boolean[t.to_slot] = outputs[t.from_component].boolean[t.from_slot];
+        }
+        if !self.calls[c].set_inputs {
             return Ok(());
         }
         let result = self.components[c].set_inputs(&self.inputs[c]);
-        result.map_err(self.fail(c, time))
+        self.check(c, time, result)
+    }
+
+    /// Read `c`'s outputs: those the connections need, or all when the row is recorded.
+    #[inline]
+    fn read(&mut self, c: usize, time: f64, outputs: Outputs) -> Result<(), CosimError> {
+        let calls = self.calls[c];
+        let wanted = match outputs {
+            Outputs::Connected => calls.get_connected,
+            Outputs::All => calls.get_any,
+        };
+        if !wanted {
+            return Ok(());
+        }
+        let result = self.components[c].get_outputs(&mut self.outputs[c], outputs);
+        self.check(c, time, result)
     }
 
     #[inline]
-    fn read(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
-        if self.get_lists[c].is_empty() {
-            return Ok(());
-        }
-        let result = self.components[c].get_outputs(&mut self.outputs[c]);
-        result.map_err(self.fail(c, time))
+    fn step(&mut self, c: usize, time: f64, step: f64) -> Result<(), CosimError> {
+        let result = self.components[c].do_step(time, step);
+        self.check(c, time, result)
     }
 
     /// Evaluate every source at `time`.
     #[inline]
-    fn sources_at(&mut self, time: f64) -> Result<(), CosimError> {
+    fn sources_at(&mut self, time: f64, outputs: Outputs) -> Result<(), CosimError> {
         for k in 0..self.sources.len() {
             let c = self.sources[k];
             let result = self.components[c].set_time(time);
-            result.map_err(self.fail(c, time))?;
-            self.read(c, time)?;
+            self.check(c, time, result)?;
+            self.read(c, time, outputs)?;
         }
         Ok(())
     }
 
-    /// Append row `time`: each value straight from the output buffers into its column (the
-    /// columns were reserved for the whole run).
+    /// Append row `time`: the time straight into its column (the columns were reserved for the
+    /// whole run), the values into the rows held; they reach their columns in [`Rows::flush`].
     #[inline]
     fn record(&mut self, time: f64, recording: &mut Recording) {
-        debug_assert_eq!(recording.columns.len(), self.columns.len());
         recording.time.push(time);
-        for (values, column) in recording.columns.iter_mut().zip(&self.columns) {
-            values.push(self.outputs[column.component].as_real(column.lane, column.slot));
+        let rows = &mut self.rows;
+        let start = rows.held * rows.width;
+        let Some(row) = rows.values.get_mut(start..start + rows.width) else {
+            return;
+        };
+        for part in &rows.parts {
+            let from = &self.outputs[part.component];
+            let to = &mut row[part.start..part.start + part.len];
+            match part.lane {
+                Lane::Real => {
+                    // The same lengths by construction; `min` keeps the copy from panicking.
+                    let n = to.len().min(from.real.len());
+                    to[..n].copy_from_slice(&from.real[..n]);
+                }
+                Lane::Integer => {
+                    for (to, &v) in to.iter_mut().zip(&from.integer) {
+                        *to = f64::from(v);
+                    }
+                }
+                Lane::Boolean => {
+                    for (to, &v) in to.iter_mut().zip(&from.boolean) {
+                        *to = f64::from(u8::from(v));
+                    }
+                }
+            }
+        }
+        rows.held += 1;
+        if rows.held == CHUNK_ROWS {
+            rows.flush(recording);
         }
     }
 
@@ -624,6 +794,15 @@ impl Run {
         let mut until_row = every;
         for n in 0..experiment.steps() {
             let time = experiment.time(n);
+            until_row -= 1;
+            let row = until_row == 0 || n + 1 == experiment.steps();
+            // The recorded-only outputs are read only on the steps whose row is recorded.
+            let outputs = if row {
+                until_row = every;
+                Outputs::All
+            } else {
+                Outputs::Connected
+            };
             // Sources already hold their values at `time` (evaluated at the end of the last step).
             if self.jacobi {
                 // Every input from the outputs at `time` before anything steps.
@@ -631,33 +810,28 @@ impl Run {
                     self.feed(self.stepped[k], time)?;
                 }
                 for k in 0..self.stepped.len() {
-                    let c = self.stepped[k];
-                    let result = self.components[c].do_step(time, step);
-                    result.map_err(self.fail(c, time))?;
+                    self.step(self.stepped[k], time, step)?;
                 }
                 for k in 0..self.stepped.len() {
-                    self.read(self.stepped[k], time + step)?;
+                    self.read(self.stepped[k], time + step, outputs)?;
                 }
             } else {
                 for k in 0..self.stepped.len() {
                     let c = self.stepped[k];
                     self.feed(c, time)?;
-                    let result = self.components[c].do_step(time, step);
-                    result.map_err(self.fail(c, time))?;
-                    self.read(c, time + step)?;
+                    self.step(c, time, step)?;
+                    self.read(c, time + step, outputs)?;
                 }
             }
             let next = experiment.time(n + 1);
-            self.sources_at(next)?;
-            until_row -= 1;
-            if until_row == 0 || n + 1 == experiment.steps() {
-                until_row = every;
+            self.sources_at(next, outputs)?;
+            if row {
                 self.record(next, recording);
             }
         }
         for c in 0..self.components.len() {
             let result = self.components[c].terminate();
-            result.map_err(self.fail(c, stop))?;
+            self.check(c, stop, result)?;
         }
         Ok(())
     }
@@ -668,33 +842,35 @@ impl Run {
     fn initialize(&mut self, start: f64, stop: f64) -> Result<(), CosimError> {
         let start_values = std::mem::take(&mut self.start_values);
         for c in 0..self.components.len() {
-            let result = self.components[c].bind(&self.set_lists[c], &self.get_lists[c]);
-            result.map_err(self.fail(c, start))?;
+            let (set, get, connected) = (&self.set_lists[c], &self.get_lists[c], self.connected[c]);
+            let result = self.components[c].bind(set, get, connected);
+            self.check(c, start, result)?;
             for (r, value) in start_values.iter().filter(|(r, _)| r.component == c) {
                 let result = self.components[c].set_value(r.variable, value);
-                result.map_err(self.fail(c, start))?;
+                self.check(c, start, result)?;
             }
             let result = self.components[c].setup_experiment(start, stop);
-            result.map_err(self.fail(c, start))?;
+            self.check(c, start, result)?;
             let result = self.components[c].enter_initialization_mode();
-            result.map_err(self.fail(c, start))?;
+            self.check(c, start, result)?;
         }
-        self.sources_at(start)?;
+        // Row t_0 is recorded from these values of the sources.
+        self.sources_at(start, Outputs::All)?;
         // Initial outputs first (they depend on parameters only), so every input has a value.
         for k in 0..self.stepped.len() {
-            self.read(self.stepped[k], start)?;
+            self.read(self.stepped[k], start, Outputs::Connected)?;
         }
         for k in 0..self.stepped.len() {
             let c = self.stepped[k];
             self.feed(c, start)?;
-            self.read(c, start)?;
+            self.read(c, start, Outputs::Connected)?;
         }
         for c in 0..self.components.len() {
             let result = self.components[c].exit_initialization_mode();
-            result.map_err(self.fail(c, start))?;
+            self.check(c, start, result)?;
         }
         for k in 0..self.stepped.len() {
-            self.read(self.stepped[k], start)?;
+            self.read(self.stepped[k], start, Outputs::All)?;
         }
         Ok(())
     }

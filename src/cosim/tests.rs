@@ -60,6 +60,9 @@ struct Mock {
     dynamics: Dynamics,
     set: Exchange,
     get: Exchange,
+    connected: Counts,
+    /// Calls of get_outputs, (connected outputs only, all outputs).
+    reads: Arc<Mutex<(usize, usize)>>,
     log: Option<Log>,
     fail: Option<(&'static str, f64)>,
     time: f64,
@@ -93,6 +96,8 @@ impl Mock {
             dynamics,
             set: Exchange::default(),
             get: Exchange::default(),
+            connected: Counts::default(),
+            reads: Arc::default(),
             log: None,
             fail: None,
             time: 0.0,
@@ -140,10 +145,16 @@ impl Component for Mock {
     fn variables(&self) -> &[Variable] {
         &self.variables
     }
-    fn bind(&mut self, set: &Exchange, get: &Exchange) -> Result<(), ComponentError> {
+    fn bind(
+        &mut self,
+        set: &Exchange,
+        get: &Exchange,
+        connected: Counts,
+    ) -> Result<(), ComponentError> {
         self.note(|| "bind".into());
         self.set = set.clone();
         self.get = get.clone();
+        self.connected = connected;
         Ok(())
     }
     fn set_value(&mut self, variable: usize, value: &Value) -> Result<(), ComponentError> {
@@ -182,15 +193,26 @@ impl Component for Mock {
         }
         Ok(())
     }
-    fn get_outputs(&mut self, values: &mut Values) -> Result<(), ComponentError> {
+    fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError> {
         self.check("getOutputs")?;
-        for (slot, &k) in self.get.real.iter().enumerate() {
+        let n = match outputs {
+            Outputs::Connected => self.connected,
+            Outputs::All => self.get.counts(),
+        };
+        {
+            let mut reads = self.reads.lock().unwrap();
+            match outputs {
+                Outputs::Connected => reads.0 += 1,
+                Outputs::All => reads.1 += 1,
+            }
+        }
+        for (slot, &k) in self.get.real.iter().enumerate().take(n.real) {
             values.real[slot] = self.state[k];
         }
-        for (slot, &k) in self.get.integer.iter().enumerate() {
+        for (slot, &k) in self.get.integer.iter().enumerate().take(n.integer) {
             values.integer[slot] = self.state[k] as i32;
         }
-        for (slot, &k) in self.get.boolean.iter().enumerate() {
+        for (slot, &k) in self.get.boolean.iter().enumerate().take(n.boolean) {
             values.boolean[slot] = self.state[k] != 0.0;
         }
         Ok(())
@@ -424,6 +446,72 @@ fn an_output_interval_records_every_kth_step_and_the_last() {
     assert!(err.to_string().contains("whole number"), "{err}");
 }
 
+/// Every-step rows, the rows of the same run recorded every third step: the same values.
+#[test]
+fn rows_recorded_at_an_interval_are_those_of_every_step() {
+    let every_step = Experiment::new(0.0, 100.0, 0.1).unwrap();
+    let full = chain(None).run(&every_step).unwrap();
+    let sparse = chain(None)
+        .run(&every_step.with_output_interval(0.3).unwrap())
+        .unwrap();
+    // 1000 steps: rows at steps 0, 3, ..., 999 and the last, 1000; more than one chunk.
+    assert_eq!(sparse.len(), 335);
+    assert_eq!(full.len(), 1001);
+    let steps: Vec<usize> = (0..=999).step_by(3).chain([1000]).collect();
+    assert_eq!(sparse.names, full.names);
+    for (k, column) in sparse.columns.iter().enumerate() {
+        assert_eq!(column.len(), sparse.len());
+        let expected: Vec<f64> = steps.iter().map(|&n| full.columns[k][n]).collect();
+        assert_eq!(column, &expected, "{}", sparse.names[k]);
+    }
+    let expected_time: Vec<f64> = steps.iter().map(|&n| full.time[n]).collect();
+    assert_eq!(sparse.time, expected_time);
+    // first.z is recorded only (no connection reads it): it still follows second.y.
+    let (z, y) = (
+        full.require("first.z").unwrap(),
+        full.require("second.y").unwrap(),
+    );
+    assert!((1..full.len()).all(|i| z[i] == y[i - 1]));
+    assert_eq!(z[1000], 999.0 * 0.1 - 0.1);
+}
+
+#[test]
+fn outputs_only_recorded_are_read_only_for_the_recorded_rows() {
+    let (first, second) = (pass_through("first"), pass_through("second"));
+    let (first_reads, second_reads) = (first.reads.clone(), second.reads.clone());
+    let mut system = System::new();
+    system.add(Box::new(ramp())).unwrap();
+    system.add(Box::new(first)).unwrap();
+    system.add(Box::new(second)).unwrap();
+    system.connect("cycle.speed", "first.u").unwrap();
+    system.connect("first.y", "second.u").unwrap();
+    for name in [
+        "first.y",
+        "first.m",
+        "first.b_out",
+        "second.z",
+        "cycle.grade",
+    ] {
+        system.record(name).unwrap();
+    }
+    let experiment = Experiment::new(0.0, 1.0, 0.1)
+        .unwrap()
+        .with_output_interval(0.5)
+        .unwrap();
+    let rec = system.run(&experiment).unwrap();
+    assert_eq!(rec.len(), 3);
+    // first: connected outputs twice in initialization and on the 8 steps without a row; all
+    // its outputs after initialization and on the 2 steps with a row.
+    assert_eq!(*first_reads.lock().unwrap(), (2 + 8, 1 + 2));
+    // second: nothing of it is connected, so it is read only for the rows.
+    assert_eq!(*second_reads.lock().unwrap(), (0, 1 + 2));
+    assert_eq!(rec.require("first.y").unwrap(), [0.0, 0.4, 0.9]);
+    assert_eq!(rec.require("first.m").unwrap(), [0.0, 1.0, 1.0]);
+    assert_eq!(rec.require("first.b_out").unwrap(), [0.0, 1.0, 1.0]);
+    assert_eq!(rec.require("second.z").unwrap(), [0.0, 0.0, 0.0]);
+    assert_eq!(rec.require("cycle.grade").unwrap(), [0.0, 0.0, 0.0]);
+}
+
 #[test]
 fn the_experiment_refuses_bad_grids() {
     for step in [0.0, -0.01, f64::NAN, f64::INFINITY] {
@@ -532,6 +620,35 @@ fn a_failure_mid_run_names_the_component_call_and_time_and_keeps_the_rows() {
     let log = log.lock().unwrap();
     assert!(!log.iter().any(|l| l.ends_with("terminate")));
     assert_eq!(&log[log.len() - 2..], ["first:drop", "second:drop"]);
+}
+
+#[test]
+fn a_failure_after_many_rows_keeps_every_row() {
+    let mut system = System::new();
+    system.add(Box::new(ramp())).unwrap();
+    system
+        .add(Box::new(pass_through("plant").failing("doStep", 10.0)))
+        .unwrap();
+    system.connect("cycle.speed", "plant.u").unwrap();
+    system.record("plant.y").unwrap();
+    system.record("cycle.speed").unwrap();
+    let experiment = Experiment::new(0.0, 20.0, 0.1).unwrap();
+    let failure = system.run(&experiment).unwrap_err();
+    let rec = &failure.recording;
+    // Rows t0 .. t100, more than one chunk: the step t100 → t101 failed.
+    let n = rec.len();
+    assert_eq!(n, 101);
+    for (k, column) in rec.columns.iter().enumerate() {
+        assert_eq!(column.len(), n, "{}", rec.names[k]);
+    }
+    let (y, speed) = (
+        rec.require("plant.y").unwrap(),
+        rec.require("cycle.speed").unwrap(),
+    );
+    for i in 0..n {
+        assert_eq!(speed[i], rec.time[i]);
+        assert_eq!(y[i], if i == 0 { 0.0 } else { rec.time[i - 1] });
+    }
 }
 
 #[test]

@@ -203,6 +203,7 @@ impl Instance {
         self.transition("fmi2Reset", self.library.api.reset, Phase::Instantiated)
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetReal";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -212,6 +213,7 @@ impl Instance {
         self.check(F, status)
     }
 
+    #[inline]
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetReal";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -226,6 +228,7 @@ impl Instance {
         self.check(F, status)
     }
 
+    #[inline]
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetInteger";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -235,6 +238,7 @@ impl Instance {
         self.check(F, status)
     }
 
+    #[inline]
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetInteger";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -249,6 +253,7 @@ impl Instance {
         self.check(F, status)
     }
 
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), FmiError> {
         const F: &str = "fmi2SetBoolean";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -266,6 +271,7 @@ impl Instance {
         self.check(F, status)
     }
 
+    #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Result<(), FmiError> {
         const F: &str = "fmi2GetBoolean";
         self.check_lengths(F, vrs.len(), values.len())?;
@@ -336,6 +342,7 @@ impl Instance {
 
     /// fmi2DoStep from `current_time` over `step`. Passes noSetFMUStatePriorToCurrentPoint =
     /// false, since the caller may still restore an earlier saved state.
+    #[inline]
     pub fn do_step(&mut self, current_time: f64, step: f64) -> Result<(), FmiError> {
         const F: &str = "fmi2DoStep";
         self.callable(F)?;
@@ -502,19 +509,27 @@ impl Instance {
     }
 
     /// Refuse any call after Fatal (in this or another instance of the FMU).
-    #[inline]
+    #[inline(always)]
     fn callable(&self, function: &'static str) -> Result<(), FmiError> {
-        if self.phase == Phase::Fatal || self.library.is_fatal() {
-            return Err(self.refused(
-                function,
-                "an instance of this FMU returned Fatal; the standard allows no further calls"
-                    .into(),
-            ));
+        // A Fatal of this instance marked the library too.
+        if self.library.is_fatal() {
+            return Err(self.refused_after_fatal(function));
         }
         Ok(())
     }
 
-    #[inline]
+    #[cold]
+    #[inline(never)]
+    fn refused_after_fatal(&self, function: &'static str) -> FmiError {
+        self.refused(
+            function,
+            "an instance of this FMU returned Fatal; the standard allows no further calls".into(),
+        )
+    }
+
+    /// As many values as value references, and the instance still callable. Inlined into every
+    /// get and set: two comparisons on the way to the FMU.
+    #[inline(always)]
     fn check_lengths(
         &self,
         function: &'static str,
@@ -522,12 +537,23 @@ impl Instance {
         values: usize,
     ) -> Result<(), FmiError> {
         if references != values {
-            return Err(self.refused(
-                function,
-                format!("{references} value references but {values} values were passed"),
-            ));
+            return Err(self.refused_lengths(function, references, values));
         }
         self.callable(function)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn refused_lengths(
+        &self,
+        function: &'static str,
+        references: usize,
+        values: usize,
+    ) -> FmiError {
+        self.refused(
+            function,
+            format!("{references} value references but {values} values were passed"),
+        )
     }
 
     /// An optional function: refused when the description does not declare the capability
@@ -588,7 +614,7 @@ impl Instance {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn check(&mut self, function: &'static str, status: RawStatus) -> Result<(), FmiError> {
         if status == 0 {
             Ok(())
@@ -598,6 +624,7 @@ impl Instance {
     }
 
     #[cold]
+    #[inline(never)]
     fn not_ok(&mut self, function: &'static str, raw: RawStatus) -> Result<(), FmiError> {
         let mut message = self.log.take_last_problem();
         let status = match Status::from_raw(raw) {
