@@ -587,13 +587,50 @@ impl Plant {
     /// (SR 0.94..1) and the rev limiter's ramp is steep, so at high engine speed the loop can
     /// settle within a few milliseconds.
     pub fn engine_speed_stiffness(&self, x: &State, u: &Inputs) -> f64 {
-        let engine_speed = x[state::ENGINE_SPEED];
         let speed = x[state::VEHICLE_SPEED];
-        let delta = 1e-3 * engine_speed.max(10.0);
-        let above = self.engine_speed_rate(engine_speed + delta, speed, u);
-        let below = self.engine_speed_rate((engine_speed - delta).max(0.0), speed, u);
-        let slope = (above - below) / (engine_speed + delta - (engine_speed - delta).max(0.0));
+        let (below_speed, above_speed) = stiffness_interval(x[state::ENGINE_SPEED]);
+        let above = self.engine_speed_rate(above_speed, speed, u);
+        let below = self.engine_speed_rate(below_speed, speed, u);
+        let slope = (above - below) / (above_speed - below_speed);
         (-slope).max(0.0)
+    }
+
+    /// An upper bound on [`Plant::engine_speed_stiffness`] at `x`, from the steepest slopes
+    /// the engine's curves and the converter's capacity table have over the same speed
+    /// interval (a difference quotient of a function is at most its largest slope): a few
+    /// table segments instead of two evaluations of the torques. `None` where no such bound
+    /// holds (the torque may jump within the interval, see [`Engine::torque_slope_bound`] and
+    /// [`TorqueConverter::pump_torque_slope_bound`]).
+    pub fn engine_speed_stiffness_bound(&self, x: &State, u: &Inputs) -> Option<f64> {
+        let (lo, hi) = stiffness_interval(x[state::ENGINE_SPEED]);
+        let engine = self
+            .engine
+            .torque_slope_bound(lo, hi, u.engine_torque_command_nm)?;
+        let pump = match self.transmission.gearing(u.gear) {
+            None => 0.0,
+            Some(gearing) => {
+                let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
+                let turbine_speed =
+                    gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+                self.converter
+                    .pump_torque_slope_bound(lo, hi, turbine_speed)?
+            }
+        };
+        Some((engine + pump) / self.engine.inertia_kg_m2())
+    }
+
+    /// The substeps over `h` for the engine-speed loop at `x`: `base`, or more where the loop
+    /// is stiffer than `base` substeps allow. The estimate of the stiffness is made only where
+    /// its bound does not already show that `base` substeps are stable (the margin covers the
+    /// estimate's round-off), so the count is the estimate's either way.
+    fn stable_substeps(&self, x: &State, u: &Inputs, h: f64, base: usize) -> usize {
+        let stable_with_base = STABLE_STEP_TIMES_STIFFNESS * base as f64;
+        if let Some(bound) = self.engine_speed_stiffness_bound(x, u)
+            && h * bound <= STIFFNESS_BOUND_MARGIN * stable_with_base
+        {
+            return base;
+        }
+        base.max(stable_substep_count(h, self.engine_speed_stiffness(x, u)))
     }
 
     /// Advances the state over a communication step `h` in whole substeps no longer than
@@ -617,13 +654,13 @@ impl Plant {
             self.engage_lockup(&mut x, gear);
         }
         let locked = lockup.is_some();
+        let base = substep_count(h, max_substep_s);
         // Locked, the engine has no speed loop of its own: it turns with the car.
-        let stiffness = if locked {
-            0.0
+        let substeps = if locked {
+            base
         } else {
-            self.engine_speed_stiffness(&x, u)
+            self.stable_substeps(&x, u, h, base)
         };
-        let substeps = substep_count(h, max_substep_s).max(stable_substep_count(h, stiffness));
         let dt = h / substeps as f64;
         for _ in 0..substeps {
             x = self.substep(&x, u, dt, locked);
@@ -668,6 +705,17 @@ fn motion_of(x: &State) -> f64 {
 /// Bound on the bisections of the slipping wheel speed: it halves the bracket to round-off
 /// in about 60.
 const MAX_SLIP_BISECTIONS: usize = 200;
+
+/// The engine speeds `below..above` the stiffness estimate differences over, about `w`.
+#[inline]
+fn stiffness_interval(engine_speed: f64) -> (f64, f64) {
+    let delta = 1e-3 * engine_speed.max(10.0);
+    ((engine_speed - delta).max(0.0), engine_speed + delta)
+}
+
+/// The stiffness bound must show stability with this much to spare before the estimate is
+/// skipped: far more than the estimate's round-off.
+const STIFFNESS_BOUND_MARGIN: f64 = 0.99;
 
 /// ode3's amplification of a decaying mode, `1 + z + z^2/2 + z^3/6` with `z = -h lambda`,
 /// stays in [0, 1) (stable and without overshoot) up to `h lambda` = 1.5; it is unstable beyond
@@ -715,6 +763,45 @@ mod tests {
         assert_eq!(substep_count(0.001, 0.01), 1);
         assert_eq!(substep_count(0.3, 0.1), 3);
         assert_eq!(substep_count(1.0, 0.02), 50);
+    }
+
+    #[test]
+    fn the_stiffness_bound_is_never_below_the_estimate() {
+        let data = VehicleData::reference();
+        for fuel_cutoff in [false, true] {
+            let plant = Plant::new(&data, fuel_cutoff).unwrap();
+            let road = plant.body.road_conditions(0.0, 0.0);
+            let (mut bounded, mut stiff) = (0, 0);
+            for gear in 0..=plant.transmission.gear_count() {
+                for command in [-200.0, -30.0, 0.0, 20.0, 80.0, 300.0] {
+                    for speed in [0.0, 0.3, 2.0, 5.0, 9.0, 14.0, 20.0, 28.0, 36.0] {
+                        for rpm in (0..=6400).step_by(11) {
+                            let mut x = State::zeros();
+                            x[state::ENGINE_SPEED] = vehicle::units::rpm_to_rad_per_s(rpm as f64);
+                            x[state::VEHICLE_SPEED] = speed;
+                            let u = Inputs {
+                                engine_torque_command_nm: command,
+                                gear,
+                                brake_torque_command_nm: 0.0,
+                                road,
+                            };
+                            let estimate = plant.engine_speed_stiffness(&x, &u);
+                            stiff += usize::from(estimate > 150.0);
+                            if let Some(bound) = plant.engine_speed_stiffness_bound(&x, &u) {
+                                bounded += 1;
+                                assert!(
+                                    estimate <= bound * (1.0 + 1e-9) + 1e-9,
+                                    "gear {gear}, {command} N.m, {speed} m/s, {rpm} rpm: \
+                                     {estimate} > {bound}"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            // The bound is given almost everywhere, and the grid does reach stiff points.
+            assert!(bounded > 140_000 && stiff > 1_000, "{bounded} {stiff}");
+        }
     }
 
     #[test]

@@ -74,6 +74,8 @@ pub struct Engine {
     fuel_cutoff_speed_rad_s: f64,
     fuel_cutoff_enabled: bool,
     fuel_lhv_j_per_g: f64,
+    /// Steepest segment of the full-load and closed-throttle curves, N.m per rad/s.
+    curve_slope_bound_nm_per_rad_s: f64,
 }
 
 /// Fuel rate at zero torque of each map row, extrapolated linearly through its first two
@@ -126,7 +128,15 @@ impl Engine {
             fuel_cutoff_speed_rad_s: rpm_to_rad_per_s(data.fuel_cutoff_above_rpm),
             fuel_cutoff_enabled: true,
             fuel_lhv_j_per_g: data.fuel_lower_heating_value_j_per_g,
+            curve_slope_bound_nm_per_rad_s: 0.0,
         };
+        // Per rpm in the tables; dn/dw = 1 / RAD_PER_S_PER_RPM.
+        engine.curve_slope_bound_nm_per_rad_s = rad_per_s_to_rpm(
+            engine
+                .full_load
+                .max_abs_slope()
+                .max(engine.closed_throttle.max_abs_slope()),
+        );
         engine.zero_torque_fuel_shift_g_per_s = engine.zero_torque_fuel_shift(data);
         Ok(engine)
     }
@@ -255,6 +265,44 @@ impl Engine {
             limited
         };
         (torque, false)
+    }
+
+    /// A bound on how steeply the delivered torque ([`Engine::operate`]) changes with speed
+    /// over `lo_rad_s..=hi_rad_s` for a torque command, in N.m per rad/s: the curves' steepest
+    /// segments, and the stall guard's gain below idle. `None` where the torque may jump or
+    /// ramp steeply within the interval: across the fuel cut-off speed (closed throttle), across
+    /// idle speed with a negative command (below idle the stall guard lifts it to at least
+    /// zero), and in the rev limiter's ramp.
+    #[inline]
+    pub fn torque_slope_bound(
+        &self,
+        lo_rad_s: f64,
+        hi_rad_s: f64,
+        torque_command_nm: f64,
+    ) -> Option<f64> {
+        if lo_rad_s.is_nan() || hi_rad_s.is_nan() || lo_rad_s > hi_rad_s {
+            return None;
+        }
+        let cut_above = self.fuel_cutoff_speed_rad_s.max(self.idle_speed_rad_s);
+        let cut_switches = self.fuel_cutoff_enabled
+            && torque_command_nm <= 0.0
+            && lo_rad_s <= cut_above
+            && hi_rad_s > cut_above;
+        // Below idle the torque is at least min(guard, max), the guard falling to zero at idle:
+        // continuous there unless the command is negative.
+        let guard_switches = torque_command_nm < 0.0
+            && lo_rad_s < self.idle_speed_rad_s
+            && hi_rad_s >= self.idle_speed_rad_s;
+        let rev_limited = rad_per_s_to_rpm(hi_rad_s).max(0.0) > self.max_speed_rpm;
+        if cut_switches || guard_switches || rev_limited {
+            return None;
+        }
+        Some(if lo_rad_s < self.idle_speed_rad_s {
+            self.curve_slope_bound_nm_per_rad_s
+                .max(STALL_GUARD_GAIN_NM_PER_RAD_S)
+        } else {
+            self.curve_slope_bound_nm_per_rad_s
+        })
     }
 
     /// Fuel rate of the firing engine at a speed and brake torque (see the module docs for the
@@ -477,6 +525,53 @@ mod tests {
         let at_250 = engine.fuel_rate_g_per_s(rad_s(250.0), 40.0);
         assert!((at_250 - 0.5 * at_500).abs() < 1e-12);
         assert_eq!(engine.fuel_rate_g_per_s(0.0, 40.0), 0.0);
+    }
+
+    #[test]
+    fn torque_slope_bound_holds_where_it_is_given() {
+        let (engine, _) = reference();
+        let engine_cutting = engine.clone();
+        let engine = engine.with_fuel_cutoff(false);
+        for e in [&engine, &engine_cutting] {
+            for command in [-500.0, -20.0, 0.0, 30.0, 120.0, 500.0] {
+                for n in (0..=6300).step_by(3) {
+                    let w = rad_s(n as f64);
+                    let (lo, hi) = (w, w + 0.5);
+                    let Some(bound) = e.torque_slope_bound(lo, hi, command) else {
+                        continue;
+                    };
+                    let rise =
+                        e.delivered_torque_nm(hi, command) - e.delivered_torque_nm(lo, command);
+                    assert!(
+                        rise.abs() <= bound * (hi - lo) + 1e-9,
+                        "{n} rpm {command} N.m"
+                    );
+                }
+            }
+        }
+        // Where the torque jumps or ramps there is no bound.
+        let idle = engine.idle_speed_rad_s();
+        assert_eq!(
+            engine.torque_slope_bound(idle - 0.1, idle + 0.1, -10.0),
+            None
+        );
+        let at_idle = engine.torque_slope_bound(idle - 0.1, idle + 0.1, 10.0);
+        assert_eq!(at_idle, Some(STALL_GUARD_GAIN_NM_PER_RAD_S));
+        let cut = rad_s(1200.0);
+        assert_eq!(
+            engine_cutting.torque_slope_bound(cut - 0.1, cut + 0.1, 0.0),
+            None
+        );
+        assert!(
+            engine
+                .torque_slope_bound(cut - 0.1, cut + 0.1, 0.0)
+                .is_some()
+        );
+        assert_eq!(
+            engine.torque_slope_bound(rad_s(5990.0), rad_s(6010.0), 100.0),
+            None
+        );
+        assert_eq!(engine.torque_slope_bound(1.0, 0.0, 100.0), None);
     }
 
     #[test]

@@ -83,6 +83,13 @@ fn locate(x: &[f64], v: f64) -> (usize, f64) {
     (i, (v - x[i]) / (x[i + 1] - x[i]))
 }
 
+/// What a piecewise-linear table can do over an interval (see [`Table1::bounds_over`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableBounds {
+    pub max_abs_value: f64,
+    pub max_abs_slope: f64,
+}
+
 /// y(x) by linear interpolation, end values held outside the breakpoints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Table1 {
@@ -115,6 +122,33 @@ impl Table1 {
     pub fn eval_segment(&self, s: Segment) -> f64 {
         let (i, f) = (s.index, s.fraction);
         self.y[i] + f * (self.y[i + 1] - self.y[i])
+    }
+
+    /// Bounds on the table over `lo..=hi` (`lo <= hi`): the largest magnitude of its values and
+    /// of its slopes on the segments that interval touches (outside the breakpoints the end
+    /// segment counts, which only overstates the slope there).
+    #[inline]
+    pub fn bounds_over(&self, lo: f64, hi: f64) -> TableBounds {
+        let first = locate(&self.x, lo).0;
+        let last = locate(&self.x, hi).0;
+        let mut bounds = TableBounds {
+            max_abs_value: self.y[first].abs(),
+            max_abs_slope: 0.0,
+        };
+        for i in first..=last.max(first) {
+            let rise = self.y[i + 1] - self.y[i];
+            bounds.max_abs_value = bounds.max_abs_value.max(self.y[i + 1].abs());
+            bounds.max_abs_slope = bounds
+                .max_abs_slope
+                .max(rise.abs() / (self.x[i + 1] - self.x[i]));
+        }
+        bounds
+    }
+
+    /// The largest slope magnitude of any segment.
+    pub fn max_abs_slope(&self) -> f64 {
+        self.bounds_over(self.x[0], self.x[self.x.len() - 1])
+            .max_abs_slope
     }
 
     /// True when both tables have the same breakpoints, so a segment serves both.
@@ -240,6 +274,20 @@ mod tests {
         let z = vec![vec![0.0, 1.0], vec![2.0, 3.0], vec![4.0, 5.0]];
         let t = Table2::new(vec![0.0, 1.0, 3.0], vec![0.0, 1.0], &z).unwrap();
         assert_eq!(t.eval_segment_x(s, 0.5), t.eval(2.0, 0.5));
+    }
+
+    #[test]
+    fn bounds_cover_the_segments_an_interval_touches() {
+        let t = Table1::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 0.0]).unwrap();
+        let b = t.bounds_over(0.2, 0.5);
+        assert_eq!((b.max_abs_value, b.max_abs_slope), (20.0, 10.0));
+        let b = t.bounds_over(0.5, 2.0);
+        assert_eq!((b.max_abs_value, b.max_abs_slope), (20.0, 10.0));
+        let b = t.bounds_over(2.0, 9.0);
+        assert_eq!((b.max_abs_value, b.max_abs_slope), (20.0, 10.0));
+        assert_eq!(t.bounds_over(1.5, 2.5).max_abs_slope, 10.0);
+        assert_eq!(t.bounds_over(-3.0, 0.1).max_abs_value, 20.0);
+        assert_eq!(t.max_abs_slope(), 10.0);
     }
 
     #[test]

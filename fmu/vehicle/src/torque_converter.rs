@@ -18,7 +18,7 @@
 
 use crate::data::{DataError, TorqueConverterData};
 use crate::table::Table1;
-use crate::units::rad_per_s_to_rpm;
+use crate::units::{RAD_PER_S_PER_RPM, rad_per_s_to_rpm};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConverterTorques {
@@ -111,6 +111,40 @@ impl TorqueConverter {
         ConverterTorques {
             pump_torque_nm: torque,
             turbine_torque_nm: torque,
+        }
+    }
+
+    /// A bound on how steeply the pump torque changes with the pump speed over
+    /// `lo_rad_s..=hi_rad_s` (`0 < lo <= hi`) at a turbine speed, in N.m per rad/s, from the
+    /// capacity factor's values and slopes on the speed ratios that interval covers. Driving,
+    /// `T = K(w_t / w) n^2` gives `dT/dw = (2 w K - K' w_t) / c^2` (`c` rad/s per rpm); in
+    /// overrun `T = -K(w / w_t) n_t^2` gives `dT/dw = -K' w_t / c^2`. `None` when the interval
+    /// holds the turbine speed (the two branches meet there) or is not positive.
+    #[inline]
+    pub fn pump_torque_slope_bound(
+        &self,
+        lo_rad_s: f64,
+        hi_rad_s: f64,
+        turbine_speed_rad_s: f64,
+    ) -> Option<f64> {
+        let t = turbine_speed_rad_s;
+        if !(lo_rad_s > 0.0 && lo_rad_s <= hi_rad_s && hi_rad_s.is_finite() && t.is_finite()) {
+            return None;
+        }
+        let per_rpm2 = 1.0 / (RAD_PER_S_PER_RPM * RAD_PER_S_PER_RPM);
+        if t <= lo_rad_s {
+            let (a, b) = (t / lo_rad_s, t / hi_rad_s);
+            let k = self
+                .capacity_factor_nm_per_rpm2
+                .bounds_over(a.min(b), a.max(b));
+            Some((2.0 * hi_rad_s * k.max_abs_value + k.max_abs_slope * t.abs()) * per_rpm2)
+        } else if t > hi_rad_s {
+            let k = self
+                .capacity_factor_nm_per_rpm2
+                .bounds_over(lo_rad_s / t, hi_rad_s / t);
+            Some(k.max_abs_slope * t * per_rpm2)
+        } else {
+            None
         }
     }
 
@@ -207,6 +241,34 @@ mod tests {
         // A turbine turning backwards is stalled for the tables.
         let pump = rpm_to_rad_per_s(1000.0);
         assert_eq!(tc.torques(pump, -5.0), tc.torques(pump, 0.0));
+    }
+
+    #[test]
+    fn pump_torque_slope_bound_holds() {
+        let (tc, _) = reference();
+        for turbine_rpm in [-300.0, 0.0, 500.0, 1500.0, 2900.0, 4000.0] {
+            let turbine = rpm_to_rad_per_s(turbine_rpm);
+            for n in (100..=6000).step_by(13) {
+                let lo = rpm_to_rad_per_s(n as f64);
+                let hi = lo * 1.002;
+                let Some(bound) = tc.pump_torque_slope_bound(lo, hi, turbine) else {
+                    assert!(lo <= turbine && turbine < hi);
+                    continue;
+                };
+                let rise =
+                    tc.torques(hi, turbine).pump_torque_nm - tc.torques(lo, turbine).pump_torque_nm;
+                assert!(
+                    rise.abs() <= bound * (hi - lo) * (1.0 + 1e-9) + 1e-12,
+                    "{n} rpm at {turbine_rpm}"
+                );
+            }
+        }
+        // Near coupling at high speed the capacity falls steeply: a large bound.
+        let w = rpm_to_rad_per_s(3000.0);
+        let steep = tc.pump_torque_slope_bound(w, w * 1.002, 0.965 * w).unwrap();
+        assert!(steep > 10.0, "{steep}");
+        assert_eq!(tc.pump_torque_slope_bound(0.0, 1.0, 0.0), None);
+        assert_eq!(tc.pump_torque_slope_bound(w, w * 1.002, w * 1.001), None);
     }
 
     #[test]
