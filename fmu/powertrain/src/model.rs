@@ -32,24 +32,43 @@ struct Running {
     road: Option<RoadConditions>,
 }
 
-fn finite_input(store: &Store, value_reference: u32, name: &str) -> Result<f64, String> {
-    let value = store.real[value_reference as usize];
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(format!("{name} = {value}: must be finite"))
-    }
+/// The Real inputs, in the order they are checked and reported.
+const REAL_INPUTS: [(u32, &str); 4] = [
+    (vr::ENGINE_TORQUE_COMMAND, "engine.torqueCommand"),
+    (vr::BRAKE_TORQUE_COMMAND, "brake.torqueCommand"),
+    (vr::ROAD_GRADE, "road.grade"),
+    (vr::WIND_SPEED, "road.windSpeed"),
+];
+
+/// Which Real input is not finite, named (fmi2SetReal refuses such values, but a restored FMU
+/// state is only as good as its bytes). Out of line: stepping checks the inputs with a few
+/// comparisons and comes here only when one fails.
+#[cold]
+#[inline(never)]
+fn non_finite_input(store: &Store) -> String {
+    REAL_INPUTS
+        .iter()
+        .map(|&(value_reference, name)| (name, store.real[value_reference as usize]))
+        .find(|(_, value)| !value.is_finite())
+        .map_or_else(
+            || "an input is not finite".to_owned(),
+            |(name, value)| format!("{name} = {value}: must be finite"),
+        )
+}
+
+#[cold]
+#[inline(never)]
+fn bad_gear(gear: i32, gears: usize) -> String {
+    format!("transmission.gearCommand = {gear}: the gearbox has 0 (neutral) to {gears}")
 }
 
 fn gear_input(store: &Store, plant: &Plant) -> Result<usize, String> {
     let gear = store.integer[vr::GEAR_COMMAND as usize];
     let gears = plant.transmission.gear_count();
-    usize::try_from(gear)
-        .ok()
-        .filter(|&g| g <= gears)
-        .ok_or_else(|| {
-            format!("transmission.gearCommand = {gear}: the gearbox has 0 (neutral) to {gears}")
-        })
+    match usize::try_from(gear) {
+        Ok(g) if g <= gears => Ok(g),
+        _ => Err(bad_gear(gear, gears)),
+    }
 }
 
 impl Running {
@@ -66,12 +85,19 @@ impl Running {
     }
 
     fn inputs(&mut self, store: &Store) -> Result<Inputs, String> {
-        let engine_torque_command_nm =
-            finite_input(store, vr::ENGINE_TORQUE_COMMAND, "engine.torqueCommand")?;
-        let brake_torque_command_nm =
-            finite_input(store, vr::BRAKE_TORQUE_COMMAND, "brake.torqueCommand")?;
-        let grade = finite_input(store, vr::ROAD_GRADE, "road.grade")?;
-        let wind = finite_input(store, vr::WIND_SPEED, "road.windSpeed")?;
+        // One slot per variable (`Store::fits`): constant indices without bounds checks.
+        let real = &store.real[..vr::COUNT];
+        let engine_torque_command_nm = real[vr::ENGINE_TORQUE_COMMAND as usize];
+        let brake_torque_command_nm = real[vr::BRAKE_TORQUE_COMMAND as usize];
+        let grade = real[vr::ROAD_GRADE as usize];
+        let wind = real[vr::WIND_SPEED as usize];
+        let finite = engine_torque_command_nm.is_finite()
+            & brake_torque_command_nm.is_finite()
+            & grade.is_finite()
+            & wind.is_finite();
+        if !finite {
+            return Err(non_finite_input(store));
+        }
         Ok(Inputs {
             engine_torque_command_nm,
             gear: gear_input(store, &self.plant)?,
@@ -85,7 +111,9 @@ impl Running {
         let (_, s) = self.plant.rates(x, u, self.lockup);
         let engine_speed = x[state::ENGINE_SPEED];
         let speed = x[state::VEHICLE_SPEED];
-        let real = &mut store.real;
+        // One slot per variable (`Store::fits`): with the length known, the constant indices
+        // below need no bounds checks.
+        let real = &mut store.real[..vr::COUNT];
         let mut set = |value_reference: u32, value: f64| real[value_reference as usize] = value;
         set(vr::VEHICLE_SPEED, speed);
         set(vr::VEHICLE_ACCELERATION, s.acceleration_m_s2);
