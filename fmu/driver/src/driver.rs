@@ -154,13 +154,23 @@ impl SpeedController {
     /// The pedals for these inputs with the current integral.
     pub fn pedals(&self, inputs: &DriverInputs) -> Pedals {
         if self.holds(inputs) {
-            return Pedals {
-                accelerator: 0.0,
-                brake: self.params.hold_brake_pedal,
-                standstill_hold: true,
-            };
+            return self.holding_pedals();
         }
-        let pedal = self.demand(inputs).clamp(-1.0, 1.0);
+        self.pedals_for_demand(self.demand(inputs))
+    }
+
+    /// The pedals while the car is held at standstill.
+    fn holding_pedals(&self) -> Pedals {
+        Pedals {
+            accelerator: 0.0,
+            brake: self.params.hold_brake_pedal,
+            standstill_hold: true,
+        }
+    }
+
+    /// The pedals for an unsaturated demand (not holding).
+    fn pedals_for_demand(&self, demand: f64) -> Pedals {
+        let pedal = demand.clamp(-1.0, 1.0);
         let band = self.params.coast_band;
         Pedals {
             accelerator: pedal.max(0.0),
@@ -174,18 +184,20 @@ impl SpeedController {
     pub fn advance(&mut self, inputs: &DriverInputs, step: f64) -> Pedals {
         if self.holds(inputs) {
             self.integral = 0.0;
-        } else {
-            let error = inputs.target_speed - inputs.vehicle_speed;
-            let demand = self.demand(inputs);
-            // Conditional integration: an output saturated in the direction the error pushes
-            // would only wind the integral up.
-            let pushing_past_limit =
-                (demand >= 1.0 && error > 0.0) || (demand <= -1.0 && error < 0.0);
-            if !pushing_past_limit {
-                self.integral = (self.integral + self.params.ki * error * step).clamp(-1.0, 1.0);
-            }
+            return self.holding_pedals();
         }
-        self.pedals(inputs)
+        // The terms of `demand`, found once for the demands before and after the update.
+        let error = inputs.target_speed - inputs.vehicle_speed;
+        let proportional = self.params.kp * error;
+        let feed_forward = self.feed_forward(inputs);
+        let demand = proportional + self.integral + feed_forward;
+        // Conditional integration: an output saturated in the direction the error pushes
+        // would only wind the integral up.
+        let pushing_past_limit = (demand >= 1.0 && error > 0.0) || (demand <= -1.0 && error < 0.0);
+        if !pushing_past_limit {
+            self.integral = (self.integral + self.params.ki * error * step).clamp(-1.0, 1.0);
+        }
+        self.pedals_for_demand(proportional + self.integral + feed_forward)
     }
 }
 

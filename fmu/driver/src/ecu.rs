@@ -134,6 +134,18 @@ impl Ecu {
     /// command at the end of the step, N.m.
     pub fn advance(&mut self, pedal: f64, engine_speed: f64, step: f64) -> f64 {
         let full = self.engine.max_torque_nm(engine_speed);
+        self.advance_with_full_load(pedal, engine_speed, full, step)
+    }
+
+    /// [`Self::advance`] for a caller that has the full-load torque at `engine_speed` already
+    /// ([`Self::full_load_torque`]).
+    pub fn advance_with_full_load(
+        &mut self,
+        pedal: f64,
+        engine_speed: f64,
+        full: f64,
+        step: f64,
+    ) -> f64 {
         let deficit = self.params.idle_speed - engine_speed;
         let request = self.governor_request(engine_speed);
         let governing = request > pedal.clamp(0.0, 1.0) * full;

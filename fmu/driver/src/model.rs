@@ -51,10 +51,11 @@ struct Inputs {
 }
 
 fn read_inputs(store: &Store) -> Inputs {
-    let target_speed = store.real[vr::CYCLE_SPEED as usize];
+    let real = &store.real[..vr::COUNT];
+    let target_speed = real[vr::CYCLE_SPEED as usize];
     // Never set by the importer: no look-ahead, so no feed-forward.
     let target_speed_ahead = if store.assigned[vr::CYCLE_SPEED_AHEAD as usize] {
-        store.real[vr::CYCLE_SPEED_AHEAD as usize]
+        real[vr::CYCLE_SPEED_AHEAD as usize]
     } else {
         target_speed
     };
@@ -62,18 +63,21 @@ fn read_inputs(store: &Store) -> Inputs {
         driver: DriverInputs {
             target_speed,
             target_speed_ahead,
-            vehicle_speed: store.real[vr::VEHICLE_SPEED as usize],
+            vehicle_speed: real[vr::VEHICLE_SPEED as usize],
         },
-        engine_speed: store.real[vr::ENGINE_SPEED as usize],
+        engine_speed: real[vr::ENGINE_SPEED as usize],
     }
 }
 
 fn write_outputs(store: &mut Store, pedals: &Pedals, torque: f64, gear: i32, brake: f64) {
-    store.real[vr::ACCELERATOR_PEDAL as usize] = pedals.accelerator;
-    store.real[vr::BRAKE_PEDAL as usize] = pedals.brake;
-    store.real[vr::ENGINE_TORQUE_COMMAND as usize] = torque;
+    // One slot per variable (`Store::fits`): with the length known, the constant indices need
+    // no bounds checks.
+    let real = &mut store.real[..vr::COUNT];
+    real[vr::ACCELERATOR_PEDAL as usize] = pedals.accelerator;
+    real[vr::BRAKE_PEDAL as usize] = pedals.brake;
+    real[vr::ENGINE_TORQUE_COMMAND as usize] = torque;
+    real[vr::BRAKE_TORQUE_COMMAND as usize] = brake;
     store.integer[vr::GEAR_COMMAND as usize] = gear;
-    store.real[vr::BRAKE_TORQUE_COMMAND as usize] = brake;
 }
 
 /// The parameter's value: the importer's if it set it, otherwise the vehicle data's, which is
@@ -177,7 +181,9 @@ impl Controllers {
     pub fn step(&mut self, store: &mut Store, step: f64) {
         let inputs = read_inputs(store);
         let pedals = self.speed.advance(&inputs.driver, step);
-        let gear = self.tcu.advance(
+        // Looked up once for the ECU and the TCU's shift checks (the same engine data).
+        let full_load = self.ecu.full_load_torque(inputs.engine_speed);
+        let gear = self.tcu.advance_with_full_load(
             &TcuInputs {
                 vehicle_speed: inputs.driver.vehicle_speed,
                 accelerator_pedal: pedals.accelerator,
@@ -186,10 +192,14 @@ impl Controllers {
                 engine_speed: inputs.engine_speed,
             },
             step,
+            full_load,
         );
-        let torque = self
-            .ecu
-            .advance(pedals.accelerator, inputs.engine_speed, step);
+        let torque = self.ecu.advance_with_full_load(
+            pedals.accelerator,
+            inputs.engine_speed,
+            full_load,
+            step,
+        );
         let brake = self.brake.torque(pedals.brake);
         write_outputs(store, &pedals, torque, gear, brake);
     }

@@ -182,12 +182,28 @@ impl ShiftSchedule {
         to: i32,
         engine_speed: f64,
     ) -> Option<f64> {
+        let full_load_now = || self.engine.max_torque_nm(engine_speed);
+        self.pedal_after_shift_with(pedal, from, to, engine_speed, full_load_now)
+    }
+
+    /// [`Self::pedal_after_shift`] with the full-load torque at `engine_speed` from
+    /// `full_load_now` (called at most once), so that a caller who has it already does not
+    /// look it up again.
+    #[inline]
+    fn pedal_after_shift_with(
+        &self,
+        pedal: f64,
+        from: i32,
+        to: i32,
+        engine_speed: f64,
+        full_load_now: impl FnOnce() -> f64,
+    ) -> Option<f64> {
         let (from_ratio, to_ratio) = (self.ratio(from)?, self.ratio(to)?);
         let speed_after = engine_speed * to_ratio / from_ratio;
         if speed_after > self.engine.max_speed_rad_s() {
             return None;
         }
-        let torque = pedal * self.engine.max_torque_nm(engine_speed).max(0.0);
+        let torque = pedal * full_load_now().max(0.0);
         let torque_after = torque * from_ratio / to_ratio;
         let full_after = self.engine.max_torque_nm(speed_after);
         if full_after <= 0.0 {
@@ -301,6 +317,14 @@ impl Tcu {
 
     /// The gear the schedule asks for now, before delay and dwell.
     pub fn wanted_gear(&self, inputs: &TcuInputs) -> i32 {
+        let engine = &self.schedule.engine;
+        self.wanted_gear_with(inputs, || engine.max_torque_nm(inputs.engine_speed))
+    }
+
+    /// [`Self::wanted_gear`] with the engine's full-load torque at `inputs.engine_speed` from
+    /// `full_load_now` (called only if a shift is considered).
+    #[inline]
+    fn wanted_gear_with(&self, inputs: &TcuInputs, full_load_now: impl Fn() -> f64) -> i32 {
         if inputs.standstill_hold {
             return if self.params.neutral_at_standstill {
                 0
@@ -325,7 +349,14 @@ impl Tcu {
             .upshift_speed(gear, pedal)
             .is_some_and(|up| speed > up);
         if up && !inputs.braking {
-            let stays = match schedule.pedal_after_shift(pedal, gear, gear + 1, engine_speed) {
+            let after = schedule.pedal_after_shift_with(
+                pedal,
+                gear,
+                gear + 1,
+                engine_speed,
+                &full_load_now,
+            );
+            let stays = match after {
                 Some(next_pedal) => schedule
                     .downshift_speed(gear + 1, (next_pedal * (1.0 + margin)).min(1.0))
                     .is_none_or(|down| speed >= down),
@@ -341,7 +372,14 @@ impl Tcu {
         if down {
             // A floored pedal asks for more than the gear gives: how much more is unknown, so a
             // kick-down is not second-guessed (only kept below the engine's maximum speed).
-            let stays = match schedule.pedal_after_shift(pedal, gear, gear - 1, engine_speed) {
+            let after = schedule.pedal_after_shift_with(
+                pedal,
+                gear,
+                gear - 1,
+                engine_speed,
+                &full_load_now,
+            );
+            let stays = match after {
                 Some(_) if pedal >= 1.0 => true,
                 Some(next_pedal) => schedule
                     .upshift_speed(gear - 1, next_pedal * (1.0 - margin))
@@ -358,8 +396,22 @@ impl Tcu {
     /// Advance the timers over `step` seconds with `inputs` held and return the gear command
     /// at the end of the step.
     pub fn advance(&mut self, inputs: &TcuInputs, step: f64) -> i32 {
+        let engine = &self.schedule.engine;
+        let full_load_now = engine.max_torque_nm(inputs.engine_speed);
+        self.advance_with_full_load(inputs, step, full_load_now)
+    }
+
+    /// [`Self::advance`] for a caller that has looked up the engine's full-load torque at
+    /// `inputs.engine_speed` already (N.m, rev limiter included, as
+    /// [`Engine::max_torque_nm`]): the shift checks use it instead of looking it up again.
+    pub fn advance_with_full_load(
+        &mut self,
+        inputs: &TcuInputs,
+        step: f64,
+        full_load_torque: f64,
+    ) -> i32 {
         self.time_in_gear += step;
-        let wanted = self.wanted_gear(inputs);
+        let wanted = self.wanted_gear_with(inputs, || full_load_torque);
         if wanted == self.gear {
             self.pending_gear = wanted;
             self.pending_time = 0.0;
