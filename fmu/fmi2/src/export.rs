@@ -14,6 +14,7 @@
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
+use std::sync::{Mutex, PoisonError};
 
 use crate::description;
 use crate::instance::{Instance, Problem, Snapshot, panic_message};
@@ -206,11 +207,10 @@ unsafe fn instantiate_checked<M: Model>(
         }
         other => return fail(format!("fmuType {other} is not an fmi2Type")),
     }
-    let info = M::info();
-    if let Err(problems) = description::validate(info) {
-        return fail(problems);
-    }
-    let guid = description::guid(info);
+    let guid = match checked_table::<M>() {
+        Ok(guid) => guid,
+        Err(problems) => return fail(problems.to_owned()),
+    };
     if fmu_guid.is_null() {
         return fail(format!("the GUID is NULL; this FMU's is {guid}"));
     }
@@ -243,10 +243,34 @@ unsafe fn instantiate_checked<M: Model>(
             }
         }
     };
-    match Instance::<M>::new(logger, resource_dir, &guid) {
+    match Instance::<M>::new(logger, resource_dir, guid) {
         Ok(instance) => Box::into_raw(Box::new(instance)).cast(),
         Err(problem) => fail(problem.message),
     }
+}
+
+/// What fmi2Instantiate checks of the model's own table, [`description::validate`], and the
+/// GUID it derives from it: they depend on the table alone, so they are worked out at the
+/// first instantiation of each model in the process (rendering and hashing the description
+/// costs about a million instructions) and looked up after that. The texts are kept for the
+/// life of the process, one pair per model.
+fn checked_table<M: Model>() -> Result<&'static str, &'static str> {
+    type Checked = (usize, Result<&'static str, &'static str>);
+    // A static in a generic function is one for all models: keyed by the table's address.
+    static CHECKED: Mutex<Vec<Checked>> = Mutex::new(Vec::new());
+    let info = M::info();
+    let key = ptr::from_ref(info) as usize;
+    let mut checked = CHECKED.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some((_, result)) = checked.iter().find(|(model, _)| *model == key) {
+        return *result;
+    }
+    let leak = |text: String| -> &'static str { Box::leak(text.into_boxed_str()) };
+    let result = match description::validate(info) {
+        Ok(()) => Ok(leak(description::guid(info))),
+        Err(problems) => Err(leak(problems)),
+    };
+    checked.push((key, result));
+    result
 }
 
 // --- life cycle ------------------------------------------------------------------------------
