@@ -2,6 +2,8 @@
 //! breakpoints the end values are held (clamped), which is what maps measured on a test bed
 //! support; callers that need a physical extension beyond the grid do it explicitly.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use serde::{Deserialize, Serialize};
 
 /// Why a table could not be built.
@@ -78,9 +80,68 @@ fn locate(x: &[f64], v: f64) -> (usize, f64) {
     if v >= x[last] {
         return (last - 1, 1.0);
     }
-    // partition_point: first index with x > v; v lies in [x[i-1], x[i]).
-    let i = x.partition_point(|&b| b <= v) - 1;
+    let i = bisect(x, v);
     (i, (v - x[i]) / (x[i + 1] - x[i]))
+}
+
+/// [`locate`], trying the interval of the previous lookup first: successive lookups (the
+/// solver's stages, the next step) mostly fall in the same one. The hint only saves the
+/// search: the interval, and so the result, is the same whatever it holds.
+#[inline]
+fn locate_hinted(x: &[f64], v: f64, hint: &IntervalHint) -> (usize, f64) {
+    let last = x.len() - 1;
+    if v <= x[0] {
+        return (0, 0.0);
+    }
+    if v >= x[last] {
+        return (last - 1, 1.0);
+    }
+    let h = hint.get();
+    let i = if h < last && x[h] <= v && v < x[h + 1] {
+        h
+    } else {
+        let i = bisect(x, v);
+        hint.set(i);
+        i
+    };
+    (i, (v - x[i]) / (x[i + 1] - x[i]))
+}
+
+/// The `i` with `x[i] <= v < x[i+1]`, for `x[0] < v < x[last]` (a NaN gives 0).
+#[inline]
+fn bisect(x: &[f64], v: f64) -> usize {
+    // partition_point: first index with x > v; v lies in [x[i-1], x[i]).
+    x.partition_point(|&b| b <= v).max(1) - 1
+}
+
+/// The interval a table's last lookup fell in (see [`locate_hinted`]). Not part of the table's
+/// value: not compared, not serialized; atomic (relaxed, a plain load and store) so a table
+/// can still be shared between threads.
+#[derive(Debug, Default)]
+struct IntervalHint(AtomicUsize);
+
+impl IntervalHint {
+    #[inline]
+    fn get(&self) -> usize {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    #[inline]
+    fn set(&self, index: usize) {
+        self.0.store(index, Ordering::Relaxed);
+    }
+}
+
+impl Clone for IntervalHint {
+    fn clone(&self) -> Self {
+        IntervalHint(AtomicUsize::new(self.get()))
+    }
+}
+
+impl PartialEq for IntervalHint {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// What a piecewise-linear table can do over an interval (see [`Table1::bounds_over`]).
@@ -95,13 +156,19 @@ pub struct TableBounds {
 pub struct Table1 {
     x: Vec<f64>,
     y: Vec<f64>,
+    #[serde(skip)]
+    hint: IntervalHint,
 }
 
 impl Table1 {
     pub fn new(x: Vec<f64>, y: Vec<f64>) -> Result<Self, TableError> {
         check_axis(&x)?;
         check_values(&x, &y)?;
-        Ok(Table1 { x, y })
+        Ok(Table1 {
+            x,
+            y,
+            hint: IntervalHint::default(),
+        })
     }
 
     #[inline]
@@ -112,7 +179,7 @@ impl Table1 {
     /// Where `v` lies on this table's axis.
     #[inline]
     pub fn segment(&self, v: f64) -> Segment {
-        let (index, fraction) = locate(&self.x, v);
+        let (index, fraction) = locate_hinted(&self.x, v, &self.hint);
         Segment { index, fraction }
     }
 
@@ -130,7 +197,12 @@ impl Table1 {
     #[inline]
     pub fn bounds_over(&self, lo: f64, hi: f64) -> TableBounds {
         let first = locate(&self.x, lo).0;
-        let last = locate(&self.x, hi).0;
+        // Mostly the interval is short and lies in one segment.
+        let last = if hi < self.x[first + 1] {
+            first
+        } else {
+            locate(&self.x, hi).0
+        };
         let mut bounds = TableBounds {
             max_abs_value: self.y[first].abs(),
             max_abs_slope: 0.0,
@@ -173,6 +245,10 @@ pub struct Table2 {
     y: Vec<f64>,
     /// Row-major, `z[i * y.len() + j]`.
     z: Vec<f64>,
+    #[serde(skip)]
+    hint_x: IntervalHint,
+    #[serde(skip)]
+    hint_y: IntervalHint,
 }
 
 impl Table2 {
@@ -192,12 +268,14 @@ impl Table2 {
             x,
             y,
             z: z.concat(),
+            hint_x: IntervalHint::default(),
+            hint_y: IntervalHint::default(),
         })
     }
 
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> f64 {
-        let (index, fraction) = locate(&self.x, u);
+        let (index, fraction) = locate_hinted(&self.x, u, &self.hint_x);
         self.eval_segment_x(Segment { index, fraction }, v)
     }
 
@@ -206,7 +284,7 @@ impl Table2 {
     #[inline]
     pub fn eval_segment_x(&self, sx: Segment, v: f64) -> f64 {
         let (i, fx) = (sx.index, sx.fraction);
-        let (j, fy) = locate(&self.y, v);
+        let (j, fy) = locate_hinted(&self.y, v, &self.hint_y);
         let n = self.y.len();
         let z00 = self.z[i * n + j];
         let z01 = self.z[i * n + j + 1];
@@ -274,6 +352,33 @@ mod tests {
         let z = vec![vec![0.0, 1.0], vec![2.0, 3.0], vec![4.0, 5.0]];
         let t = Table2::new(vec![0.0, 1.0, 3.0], vec![0.0, 1.0], &z).unwrap();
         assert_eq!(t.eval_segment_x(s, 0.5), t.eval(2.0, 0.5));
+    }
+
+    #[test]
+    fn the_hint_never_changes_a_result() {
+        let x = vec![0.0, 0.5, 0.6, 0.7, 0.8, 0.87, 0.92, 0.94, 0.96, 0.97, 1.0];
+        let y: Vec<f64> = x.iter().map(|&v: &f64| (3.0 * v).sin()).collect();
+        let t = Table1::new(x.clone(), y).unwrap();
+        let mut probes: Vec<f64> = x.clone();
+        probes.extend(x.iter().map(|b| b + 1e-12));
+        probes.extend(x.iter().map(|b| b - 1e-12));
+        probes.extend((0..=200).map(|k| -0.1 + 1.2 * k as f64 / 200.0));
+        probes.push(f64::NAN);
+        for &a in &probes {
+            for &b in &probes {
+                t.eval(a);
+                let hinted = t.segment(b);
+                let (index, fraction) = locate(&x, b);
+                assert_eq!(hinted.index, index, "{b} after {a}");
+                assert!(
+                    hinted.fraction.to_bits() == fraction.to_bits(),
+                    "{b} after {a}"
+                );
+            }
+        }
+        // The hint is no part of the table's value.
+        let fresh = Table1::new(t.breakpoints().to_vec(), t.values().to_vec()).unwrap();
+        assert_eq!(t, fresh);
     }
 
     #[test]
