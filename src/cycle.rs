@@ -347,6 +347,80 @@ impl Cursor {
     }
 }
 
+/// A [`Cursor`] that also holds the segment its last lookup fell in, for a signal evaluated at
+/// closely spaced increasing times (a drive cycle every 0.01 s step, with samples 1 s apart):
+/// within the segment a value costs two comparisons and the interpolation, with the same
+/// operations as [`Cursor::interpolate`], so the same bits. Give it the same `time` and
+/// `values` in every call.
+#[derive(Clone, Copy, Debug)]
+pub struct SegmentCursor {
+    cursor: Cursor,
+    /// The held segment covers `from <= t < to`; empty until an interior lookup.
+    from: f64,
+    to: f64,
+    /// `values[i]`, `values[i + 1] - values[i]`, `time[i]` and `time[i + 1] - time[i]`.
+    v0: f64,
+    dv: f64,
+    t0: f64,
+    dt: f64,
+}
+
+impl Default for SegmentCursor {
+    fn default() -> SegmentCursor {
+        SegmentCursor {
+            cursor: Cursor::default(),
+            from: 0.0,
+            to: 0.0,
+            v0: 0.0,
+            dv: 0.0,
+            t0: 0.0,
+            dt: 1.0,
+        }
+    }
+}
+
+impl SegmentCursor {
+    /// `values` at `t`, as [`Cursor::interpolate`] gives it.
+    #[inline]
+    pub fn interpolate(&mut self, time: &[f64], values: &[f64], t: f64) -> f64 {
+        if self.from <= t && t < self.to {
+            return self.v0 + self.dv * (t - self.t0) / self.dt;
+        }
+        self.look_up(time, values, t)
+    }
+
+    /// Outside the held segment: look `t` up, and hold its segment when it is interior.
+    #[inline(never)]
+    fn look_up(&mut self, time: &[f64], values: &[f64], t: f64) -> f64 {
+        let value = self.cursor.interpolate(time, values, t);
+        let n = time.len().min(values.len());
+        if n >= 2 && t > time[0] && t < time[n - 1] {
+            let i = self.cursor.index;
+            // At `time[0]` itself the cursor returns `values[0]` without interpolating, so the
+            // first segment is held from just after it.
+            self.from = if i == 0 { just_after(time[0]) } else { time[i] };
+            self.to = time[i + 1];
+            self.v0 = values[i];
+            self.dv = values[i + 1] - values[i];
+            self.t0 = time[i];
+            self.dt = time[i + 1] - time[i];
+        }
+        value
+    }
+}
+
+/// The least f64 greater than the finite `x` (`f64::next_up`, which is newer than the
+/// supported Rust).
+fn just_after(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
 /// Figures describing a cycle, as in `cycles/SOURCES.md`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct CycleStatistics {
@@ -526,6 +600,54 @@ mod tests {
                 "t = {t}"
             );
         }
+    }
+
+    #[test]
+    fn the_segment_cursor_gives_the_cursors_bits() {
+        let mut c = Cycle::bundled("us06").unwrap();
+        // Negative zeros and a grade column, so that a sign of zero would show.
+        let grade: Vec<f64> = (0..c.time_s.len())
+            .map(|i| match i % 4 {
+                0 => -0.0,
+                1 => 0.0,
+                2 => 0.03 * (i as f64).sin(),
+                _ => -0.01,
+            })
+            .collect();
+        c.grade = Some(grade);
+        let grade = c.grade.as_ref().unwrap();
+        let (mut speed, mut ahead, mut slope) = (
+            SegmentCursor::default(),
+            SegmentCursor::default(),
+            SegmentCursor::default(),
+        );
+        let mut times: Vec<f64> = (0..62_000).map(|n| -5.0 + n as f64 * 0.01).collect();
+        times.extend([300.5, 12.25, 599.99, 0.0, 1e9, f64::NAN, 3.0, 2.0]);
+        for t in times {
+            let fresh =
+                |values: &[f64], t: f64| Cursor::default().interpolate(&c.time_s, values, t);
+            for (cursor, values, t) in [
+                (&mut speed, &c.speed_mps, t),
+                (&mut ahead, &c.speed_mps, t + SPEED_AHEAD_S),
+                (&mut slope, grade, t),
+            ] {
+                let ours = cursor.interpolate(&c.time_s, values, t);
+                assert_eq!(ours.to_bits(), fresh(values, t).to_bits(), "t = {t}");
+            }
+        }
+    }
+
+    #[test]
+    fn just_after_is_the_next_float() {
+        for x in [0.0, -0.0, 1.0, -1.0, 1369.0, -2.5e-300, f64::MIN_POSITIVE] {
+            let y = just_after(x);
+            assert!(y > x, "{x}");
+            // Nothing between them.
+            let middle = x / 2.0 + y / 2.0;
+            assert!(middle == x || middle == y, "{x}");
+        }
+        assert_eq!(just_after(0.0), f64::from_bits(1));
+        assert_eq!(just_after(-f64::from_bits(1)), -0.0);
     }
 
     #[test]

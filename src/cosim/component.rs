@@ -363,6 +363,44 @@ pub trait Component: Send {
         Ok(())
     }
 
+    /// For a [`Role::Source`]: [`set_time`](Component::set_time), then
+    /// [`get_outputs`](Component::get_outputs), in one call (the engine's, at each communication
+    /// point).
+    #[inline]
+    fn outputs_at(
+        &mut self,
+        time: f64,
+        values: &mut Values,
+        outputs: Outputs,
+    ) -> Result<(), ComponentError> {
+        self.set_time(time)?;
+        self.get_outputs(values, outputs)
+    }
+
+    /// One Gauss-Seidel step in one call (the engine's, so that a step costs one dynamic call per
+    /// component instead of three): [`set_inputs`](Component::set_inputs) when there are
+    /// `inputs`, [`do_step`](Component::do_step) from `time` over `step`, then
+    /// [`get_outputs`](Component::get_outputs) when `outputs` are wanted. A failure comes with
+    /// the time of the failed call: `time`, or `time + step` for reading the outputs.
+    #[inline]
+    fn set_step_get(
+        &mut self,
+        inputs: Option<&Values>,
+        time: f64,
+        step: f64,
+        outputs: Option<(&mut Values, Outputs)>,
+    ) -> Result<(), (ComponentError, f64)> {
+        if let Some(values) = inputs {
+            self.set_inputs(values).map_err(|e| (e, time))?;
+        }
+        self.do_step(time, step).map_err(|e| (e, time))?;
+        if let Some((values, which)) = outputs {
+            self.get_outputs(values, which)
+                .map_err(|e| (e, time + step))?;
+        }
+        Ok(())
+    }
+
     fn terminate(&mut self) -> Result<(), ComponentError>;
 }
 

@@ -3,7 +3,7 @@
 use crate::cosim::component::{
     Causality, Component, ComponentError, Counts, Exchange, Outputs, Role, Value, Values, Variable,
 };
-use crate::cycle::{Cursor, Cycle, SPEED_AHEAD_S};
+use crate::cycle::{Cycle, SPEED_AHEAD_S, SegmentCursor};
 
 /// A drive cycle as a component. Outputs (Real): `speed` (m/s) and `grade` (1, rise/run) at
 /// the current time, `speedAhead` (m/s) the trace [`SPEED_AHEAD_S`] later; linear
@@ -17,9 +17,9 @@ pub struct CycleSource {
     /// How many of `bound` feed connections (the first ones).
     connected: usize,
     time: f64,
-    speed: Cursor,
-    ahead: Cursor,
-    grade: Cursor,
+    speed: SegmentCursor,
+    ahead: SegmentCursor,
+    grade: SegmentCursor,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,9 +48,9 @@ impl CycleSource {
             variables,
             bound: Vec::new(),
             connected: 0,
-            speed: Cursor::default(),
-            ahead: Cursor::default(),
-            grade: Cursor::default(),
+            speed: SegmentCursor::default(),
+            ahead: SegmentCursor::default(),
+            grade: SegmentCursor::default(),
         }
     }
 
@@ -153,6 +153,17 @@ impl Component for CycleSource {
     fn set_time(&mut self, time: f64) -> Result<(), ComponentError> {
         self.time = time;
         Ok(())
+    }
+
+    #[inline]
+    fn outputs_at(
+        &mut self,
+        time: f64,
+        values: &mut Values,
+        outputs: Outputs,
+    ) -> Result<(), ComponentError> {
+        self.time = time;
+        self.get_outputs(values, outputs)
     }
 
     fn terminate(&mut self) -> Result<(), ComponentError> {

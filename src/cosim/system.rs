@@ -452,28 +452,63 @@ fn article(c: Causality) -> &'static str {
     }
 }
 
-/// One value copied from an output buffer into an input buffer each step.
-#[derive(Clone, Copy, Debug)]
-struct Transfer {
-    from_component: usize,
-    from_slot: usize,
-    to_slot: usize,
-}
-
-/// The copies that feed one component's inputs, by type.
+/// The copies that feed one component's inputs, by type, grouped by the component they come
+/// from.
 #[derive(Clone, Debug, Default)]
 struct Feed {
-    real: Vec<Transfer>,
-    integer: Vec<Transfer>,
-    boolean: Vec<Transfer>,
+    real: Vec<Copies>,
+    integer: Vec<Copies>,
+    boolean: Vec<Copies>,
+}
+
+/// Values copied from component `from_component`'s output buffer: pairs (slot there, slot in
+/// the input buffer).
+#[derive(Clone, Debug)]
+struct Copies {
+    from_component: usize,
+    slots: Vec<(usize, usize)>,
 }
 
 impl Feed {
-    fn lane(&mut self, lane: Lane) -> &mut Vec<Transfer> {
-        match lane {
+    fn add(&mut self, lane: Lane, from_component: usize, from_slot: usize, to_slot: usize) {
+        let groups = match lane {
             Lane::Real => &mut self.real,
             Lane::Integer => &mut self.integer,
             Lane::Boolean => &mut self.boolean,
+        };
+        let pair = (from_slot, to_slot);
+        match groups
+            .iter_mut()
+            .find(|g| g.from_component == from_component)
+        {
+            Some(group) => group.slots.push(pair),
+            None => groups.push(Copies {
+                from_component,
+                slots: vec![pair],
+            }),
+        }
+    }
+
+    /// Copy the latest `outputs` into `inputs`.
+    #[inline]
+    fn copy(&self, inputs: &mut Values, outputs: &[Values]) {
+        for group in &self.real {
+            let from = &outputs[group.from_component].real;
+            for &(f, t) in &group.slots {
+                inputs.real[t] = from[f];
+            }
+        }
+        for group in &self.integer {
+            let from = &outputs[group.from_component].integer;
+            for &(f, t) in &group.slots {
+                inputs.integer[t] = from[f];
+            }
+        }
+        for group in &self.boolean {
+            let from = &outputs[group.from_component].boolean;
+            for &(f, t) in &group.slots {
+                inputs.boolean[t] = from[f];
+            }
         }
     }
 }
@@ -619,11 +654,7 @@ impl Run {
             }
             let from_slot = get_lists[c.from.component].slot(lane, c.from.variable);
             let to_slot = set_lists[c.to.component].slot(lane, c.to.variable);
-            feeds[c.to.component].lane(lane).push(Transfer {
-                from_component: c.from.component,
-                from_slot,
-                to_slot,
-            });
+            feeds[c.to.component].add(lane, c.from.component, from_slot, to_slot);
         }
         // Everything bound so far feeds a connection; recorded-only outputs go after it.
         let connected: Vec<Counts> = get_lists.iter().map(Exchange::counts).collect();
@@ -693,16 +724,7 @@ impl Run {
     /// Set `c`'s inputs from the latest outputs it is connected to.
     #[inline]
     fn feed(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
-        let (inputs, feed, outputs) = (&mut self.inputs[c], &self.feeds[c], &self.outputs);
-        for t in &feed.real {
-            inputs.real[t.to_slot] = outputs[t.from_component].real[t.from_slot];
-        }
-        for t in &feed.integer {
-            inputs.integer[t.to_slot] = outputs[t.from_component].integer[t.from_slot];
-        }
-        for t in &feed.boolean {
-            inputs.boolean[t.to_slot] = outputs[t.from_component].boolean[t.from_slot];
-        }
+        self.feeds[c].copy(&mut self.inputs[c], &self.outputs);
         if !self.calls[c].set_inputs {
             return Ok(());
         }
@@ -710,15 +732,20 @@ impl Run {
         self.check(c, time, result)
     }
 
+    /// Whether `c` has any of `outputs` to read.
+    #[inline]
+    fn wants(&self, c: usize, outputs: Outputs) -> bool {
+        let calls = self.calls[c];
+        match outputs {
+            Outputs::Connected => calls.get_connected,
+            Outputs::All => calls.get_any,
+        }
+    }
+
     /// Read `c`'s outputs: those the connections need, or all when the row is recorded.
     #[inline]
     fn read(&mut self, c: usize, time: f64, outputs: Outputs) -> Result<(), CosimError> {
-        let calls = self.calls[c];
-        let wanted = match outputs {
-            Outputs::Connected => calls.get_connected,
-            Outputs::All => calls.get_any,
-        };
-        if !wanted {
+        if !self.wants(c, outputs) {
             return Ok(());
         }
         let result = self.components[c].get_outputs(&mut self.outputs[c], outputs);
@@ -731,14 +758,40 @@ impl Run {
         self.check(c, time, result)
     }
 
+    /// A Gauss-Seidel step of `c`: inputs from the latest outputs, step, outputs at
+    /// `time + step`, in one call into the component.
+    #[inline]
+    fn advance(
+        &mut self,
+        c: usize,
+        time: f64,
+        step: f64,
+        outputs: Outputs,
+    ) -> Result<(), CosimError> {
+        self.feeds[c].copy(&mut self.inputs[c], &self.outputs);
+        let inputs = self.calls[c].set_inputs.then_some(&self.inputs[c]);
+        let read = if self.wants(c, outputs) {
+            Some((&mut self.outputs[c], outputs))
+        } else {
+            None
+        };
+        match self.components[c].set_step_get(inputs, time, step, read) {
+            Ok(()) => Ok(()),
+            Err((e, at)) => Err(self.failure(c, at, e)),
+        }
+    }
+
     /// Evaluate every source at `time`.
     #[inline]
     fn sources_at(&mut self, time: f64, outputs: Outputs) -> Result<(), CosimError> {
         for k in 0..self.sources.len() {
             let c = self.sources[k];
-            let result = self.components[c].set_time(time);
+            let result = if self.wants(c, outputs) {
+                self.components[c].outputs_at(time, &mut self.outputs[c], outputs)
+            } else {
+                self.components[c].set_time(time)
+            };
             self.check(c, time, result)?;
-            self.read(c, time, outputs)?;
         }
         Ok(())
     }
@@ -817,10 +870,7 @@ impl Run {
                 }
             } else {
                 for k in 0..self.stepped.len() {
-                    let c = self.stepped[k];
-                    self.feed(c, time)?;
-                    self.step(c, time, step)?;
-                    self.read(c, time + step, outputs)?;
+                    self.advance(self.stepped[k], time, step, outputs)?;
                 }
             }
             let next = experiment.time(n + 1);
