@@ -490,7 +490,7 @@ impl Feed {
     }
 
     /// Copy the latest `outputs` into `inputs`.
-    #[inline]
+    #[inline(always)]
     fn copy(&self, inputs: &mut Values, outputs: &[Values]) {
         for group in &self.real {
             let from = &outputs[group.from_component].real;
