@@ -145,14 +145,18 @@ impl Recording {
 
 /// Appends `value` in the shortest text that parses back to the same bits: a whole number of
 /// magnitude below 2^53 as an integer (`3`, `-12`; not -0), anything else as `ryu` writes it
-/// (`0.1`, `-0.0`, `1e-7`, `NaN`, `inf`), all of which Rust, Python and pandas read.
+/// (`0.1`, `-0.0`, `1e-7`, `NaN`, `inf`), all of which Rust, Python and fmpy read back.
 pub fn push_number(out: &mut Vec<u8>, numbers: &mut ryu::Buffer, value: f64) {
-    const EXACT_INTEGER_LIMIT: f64 = 9_007_199_254_740_992.0; // 2^53
-    if value.fract() == 0.0 && value.abs() < EXACT_INTEGER_LIMIT && !value.is_sign_negative() {
-        push_integer(out, value as u64);
-    } else if value.fract() == 0.0 && value.abs() < EXACT_INTEGER_LIMIT && value != 0.0 {
-        out.push(b'-');
-        push_integer(out, (-value) as u64);
+    const EXACT_INTEGER_LIMIT: u64 = 1 << 53;
+    // A saturating conversion (NaN gives 0) that comes back unchanged is a whole number
+    // (cheaper than `fract`, a libm call on baseline x86_64).
+    let whole = value as i64;
+    let is_whole = whole as f64 == value && whole.unsigned_abs() < EXACT_INTEGER_LIMIT;
+    if is_whole && !(whole == 0 && value.is_sign_negative()) {
+        if whole < 0 {
+            out.push(b'-');
+        }
+        push_integer(out, whole.unsigned_abs());
     } else {
         out.extend_from_slice(numbers.format(value).as_bytes());
     }
