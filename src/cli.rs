@@ -133,7 +133,9 @@ pub struct RunArgs {
     /// Stop time, s [default: the end of the cycle].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub stop: Option<f64>,
-    /// Time between rows of result.csv, s (a whole number of steps) [default: every step].
+    /// Time between rows of result.csv, s (a whole number of steps; `--output-interval 0.01`
+    /// records every 0.01 s step) [default: 0.1, or the whole number of steps closest below
+    /// it]. The summary's trace statistics are computed on these rows.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub output_interval: Option<f64>,
     /// Vehicle data file (TOML or JSON), given to both FMUs as `vehicle.file`.
@@ -452,6 +454,10 @@ fn write_car_run(args: &RunArgs, run: &CarRunResults, out: &Path) -> Result<()> 
 /// powertrain.
 fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
     let loaded = crate::ssp::load(file, false)?;
+    // The SSD gives no output interval: the default of every run.
+    let experiment = loaded
+        .experiment
+        .with_output_interval(car::default_output_interval_s(loaded.experiment.step()))?;
     let stem = file
         .file_stem()
         .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
@@ -460,7 +466,7 @@ fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join(stem));
     let clock = std::time::Instant::now();
-    let recording = match loaded.system.run(&loaded.experiment) {
+    let recording = match loaded.system.run(&experiment) {
         Ok(recording) => recording,
         Err(e) => return Err(keep_rows_of_failed_run(anyhow::Error::new(*e), &out)),
     };
@@ -472,8 +478,8 @@ fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
         println!(
             "vehsim run: {} ({} steps of {} s in {wall_time_s:.3} s)",
             file.display(),
-            loaded.experiment.steps(),
-            loaded.experiment.step()
+            experiment.steps(),
+            experiment.step()
         );
         let last = |name: &str| recording.column(name).and_then(|c| c.last().copied());
         if let (Some(fuel), Some(distance)) = (

@@ -1,7 +1,8 @@
 //! Batch runs: a grid or a list of parameter variations, each run over one or more cycles, on
 //! every core. Each worker thread takes the next variation from an atomic counter and runs the
-//! car with its own FMU instances (the unpacked FMUs are shared); the table of summaries keeps
-//! the order of the variations whatever order they finish in.
+//! car with its own FMU instances, one set per worker, reset (fmi2Reset) between its runs (the
+//! unpacked FMUs are shared); the table of summaries keeps the order of the variations whatever
+//! order they finish in.
 
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -13,7 +14,7 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 
 use crate::analysis::{RunInfo, Summary};
-use crate::cosim::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource};
+use crate::cosim::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource, Instances};
 use crate::cycle::Cycle;
 
 /// One run of a sweep: a cycle and the parameters set on it (`component.variable`, value).
@@ -145,8 +146,8 @@ pub struct Outcome {
     pub wall_time_s: f64,
 }
 
-/// The setup of a variation: the summary's variables recorded at every step (the trace
-/// statistics use every step, as in `vehsim run`), nothing else.
+/// The setup of a variation: the summary's variables recorded at the default output interval
+/// (the trace statistics use the same rows as `vehsim run`'s), nothing else.
 pub fn setup(variation: &Variation, cycle: Cycle, step_s: f64) -> CarSetup {
     let mut setup = CarSetup::new(cycle);
     setup.step_s = step_s;
@@ -155,10 +156,10 @@ pub fn setup(variation: &Variation, cycle: Cycle, step_s: f64) -> CarSetup {
     setup
 }
 
-/// Run one variation.
-pub fn run_one(fmus: &CarFmus, setup: &CarSetup) -> Result<Outcome> {
+/// Run one variation with the FMU instances of `instances` (new ones when it has none).
+pub fn run_one(fmus: &CarFmus, setup: &CarSetup, instances: &Instances) -> Result<Outcome> {
     let experiment = setup.experiment()?;
-    let finished = car::run(fmus, setup)?;
+    let finished = car::run_reusing(fmus, setup, instances)?;
     let info = RunInfo {
         step_s: experiment.step(),
         stop_time_s: experiment.stop(),
@@ -179,13 +180,33 @@ pub fn run_one(fmus: &CarFmus, setup: &CarSetup) -> Result<Outcome> {
     })
 }
 
-/// Run every setup on `threads` worker threads; `progress` is called after each run with the
-/// number finished. The first failure stops the workers from taking more work and is returned,
-/// naming the variation.
+/// Where each run's FMU instances come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Instancing {
+    /// One set per worker thread, reset between its runs (what `vehsim sweep` does).
+    PerWorker,
+    /// New instances for every run, freed after it (for comparison).
+    PerRun,
+}
+
+/// Run every setup on `threads` worker threads, one FMU instance set per worker; `progress` is
+/// called after each run with the number finished. The first failure stops the workers from
+/// taking more work and is returned, naming the variation.
 pub fn run_all(
     fmus: &CarFmus,
     setups: &[CarSetup],
     threads: usize,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Outcome>> {
+    run_all_with(fmus, setups, threads, Instancing::PerWorker, progress)
+}
+
+/// [`run_all`] with the instances made as `instancing` says.
+pub fn run_all_with(
+    fmus: &CarFmus,
+    setups: &[CarSetup],
+    threads: usize,
+    instancing: Instancing,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Outcome>> {
     let next = AtomicUsize::new(0);
@@ -196,10 +217,14 @@ pub fn run_all(
     std::thread::scope(|scope| {
         for _ in 0..threads.clamp(1, setups.len().max(1)) {
             scope.spawn(|| {
+                let instances = Instances::new();
                 while !failed.load(Ordering::Relaxed) {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     let Some(setup) = setups.get(i) else { break };
-                    let outcome = run_one(fmus, setup);
+                    let outcome = run_one(fmus, setup, &instances);
+                    if instancing == Instancing::PerRun {
+                        instances.clear();
+                    }
                     if outcome.is_err() {
                         failed.store(true, Ordering::Relaxed);
                     }

@@ -2,6 +2,8 @@
 //! through the FMUs embedded in the binary and the library API: it follows the trace within the
 //! EPA tolerance, never rolls backwards, stands still at stops, does not hunt gears, closes its
 //! energy balance and drives the cycle's distance; the fuel figure converges with the step.
+//! These checks look at every step; the summary at the default output interval (10 rows a
+//! second) gives the same fuel, distance and gear changes, and no time outside the EPA band.
 
 use rstest::rstest;
 use vehsim::analysis::{GEAR, RunInfo, Summary, VEHICLE_SPEED};
@@ -13,9 +15,21 @@ fn fmus() -> CarFmus {
     CarFmus::load(&FmuSource::default()).expect("the embedded FMUs load")
 }
 
+/// A run recording every step.
 fn drive(fmus: &CarFmus, cycle: &str, step_s: f64) -> (CarRun, Summary) {
+    drive_recording_every(fmus, cycle, step_s, Some(step_s))
+}
+
+/// A run recording every `output_interval_s` (by default, the default output interval).
+fn drive_recording_every(
+    fmus: &CarFmus,
+    cycle: &str,
+    step_s: f64,
+    output_interval_s: Option<f64>,
+) -> (CarRun, Summary) {
     let mut setup = CarSetup::new(Cycle::bundled(cycle).unwrap());
     setup.step_s = step_s;
+    setup.output_interval_s = output_interval_s;
     let run = car::run(fmus, &setup).unwrap_or_else(|e| panic!("{cycle}: {e:#}"));
     let info = RunInfo {
         step_s,
@@ -165,6 +179,31 @@ fn the_car_drives_the_cycle(#[case] name: &str) {
         problems.push(format!(
             "drove {} km of {} km",
             s.distance_km, s.cycle_distance_km
+        ));
+    }
+
+    // What `vehsim run` reports, on its rows every 0.1 s.
+    let (sparse, d) = drive_recording_every(&fmus, name, 0.01, None);
+    assert_eq!(sparse.experiment.output_every(), 10);
+    println!(
+        "{name} at the default output interval: {} rows, {:.2} s outside EPA, rms {:.3} km/h, \
+         max {:.3} km/h, {} gear changes",
+        sparse.recording.len(),
+        d.trace.epa_violation_s,
+        d.trace.rms_error_kmh,
+        d.trace.max_abs_error_kmh,
+        d.shifts.unwrap_or(0)
+    );
+    if d.trace.epa_violation_s != 0.0 {
+        problems.push(format!(
+            "{} s outside the EPA tolerance on the default rows",
+            d.trace.epa_violation_s
+        ));
+    }
+    if (d.fuel_mass_g, d.distance_km, d.shifts) != (s.fuel_mass_g, s.distance_km, s.shifts) {
+        problems.push(format!(
+            "the default rows give {} g, {} km, {:?} gear changes; every step {} g, {} km, {:?}",
+            d.fuel_mass_g, d.distance_km, d.shifts, s.fuel_mass_g, s.distance_km, s.shifts
         ));
     }
 

@@ -48,9 +48,11 @@ fn run_writes_a_result_and_a_summary_that_agree() {
     );
 
     let rec = Recording::read_csv(&out_dir.join("result.csv")).unwrap();
-    // 1369 s at 0.01 s: 136 900 steps and the initial row.
-    assert_eq!(rec.len(), 136_901);
+    // 1369 s in 136 900 steps of 0.01 s, recorded every 0.1 s (10 steps) by default: 13 690
+    // rows and the initial one.
+    assert_eq!(rec.len(), 13_691);
     assert_eq!(rec.time[0], 0.0);
+    assert_eq!(rec.time[1], 0.1);
     assert_eq!(*rec.time.last().unwrap(), 1369.0);
     let header = std::fs::read_to_string(out_dir.join("result.csv")).unwrap();
     let header = header.lines().next().unwrap();
@@ -129,7 +131,7 @@ fn the_default_out_dir_is_out_slash_cycle_and_quiet_prints_nothing() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(text(&out.stdout), "");
     let rec = Recording::read_csv(&dir.path().join("out/us06/result.csv")).unwrap();
-    assert_eq!(rec.len(), 2001);
+    assert_eq!(rec.len(), 201);
     assert_eq!(
         rec.names,
         [

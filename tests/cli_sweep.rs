@@ -211,3 +211,44 @@ fn bad_sweeps_are_refused_before_anything_runs() {
     );
     refused(&["sweep"], "nothing to sweep");
 }
+
+/// A sweep worker's instances, reset between runs, give what new instances give, bit for bit:
+/// a run after one with other parameters (and after a failed one) is the run of its own.
+#[test]
+fn reused_instances_give_the_results_of_new_ones() {
+    use vehsim::cosim::car::{self, CarFmus, CarSetup, FmuSource, Instances};
+    let fmus = CarFmus::load(&FmuSource::default()).unwrap();
+    let cycle = vehsim::cycle::Cycle::bundled("us06").unwrap();
+    let mut plain = CarSetup::new(cycle.clone());
+    plain.stop_s = Some(120.0);
+    let mut heavy = plain.clone();
+    heavy.parameters = vec![
+        ("powertrain.vehicle.mass".into(), "2100".into()),
+        ("driver.tcu.shiftSpeedScale".into(), "0.8".into()),
+    ];
+    let fresh = car::run(&fmus, &plain).unwrap().recording;
+    let instances = Instances::new();
+    let first = car::run_reusing(&fmus, &heavy, &instances)
+        .unwrap()
+        .recording;
+    assert_eq!(instances.len(), 2, "both instances kept after the run");
+    assert_ne!(first, fresh, "the parameters change the run");
+    let again = car::run_reusing(&fmus, &plain, &instances)
+        .unwrap()
+        .recording;
+    assert_eq!(instances.len(), 2);
+    assert_eq!(
+        again, fresh,
+        "a reset instance keeps nothing of the last run"
+    );
+    // A run that fails (a bad value, refused at initialization) frees them; the next makes new
+    // ones.
+    let mut bad = plain.clone();
+    bad.parameters = vec![("powertrain.vehicle.mass".into(), "-5".into())];
+    assert!(car::run_reusing(&fmus, &bad, &instances).is_err());
+    assert!(instances.is_empty());
+    let after = car::run_reusing(&fmus, &plain, &instances)
+        .unwrap()
+        .recording;
+    assert_eq!(after, fresh);
+}

@@ -77,6 +77,8 @@ fn a_fault_mid_run_stops_it_naming_component_call_and_time_keeping_rows_and_free
             let ramp = Cycle::new("ramp", vec![0.0, 10.0], vec![0.0, 10.0], None).unwrap();
             let mut setup = CarSetup::new(ramp);
             setup.stop_s = Some(5.0);
+            // Every step recorded: the last row is the one just before the fault.
+            setup.output_interval_s = Some(0.01);
             setup.parameters = vec![
                 ("powertrain.fault.time".into(), FAULT_TIME_S.to_string()),
                 ("powertrain.fault.status".into(), status.to_string()),
@@ -154,6 +156,8 @@ fn the_cli_reports_the_fault_in_one_line_writes_the_rows_so_far_and_leaves_no_te
             "udds",
             "--stop",
             STOP_S,
+            "--output-interval",
+            "0.01",
             "--powertrain-fmu",
             archive.to_str().unwrap(),
             "--param",
@@ -196,6 +200,8 @@ fn the_cli_reports_the_fault_in_one_line_writes_the_rows_so_far_and_leaves_no_te
         "udds",
         "--stop",
         STOP_S,
+        "--output-interval",
+        "0.01",
         "--powertrain-fmu",
         archive.to_str().unwrap(),
         "--param",

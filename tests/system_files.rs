@@ -115,15 +115,20 @@ fn run_text(text: &str) -> Recording {
 fn each_coupling_follows_the_cycle_and_adds_its_own_delay() {
     let udds = Cycle::load("udds").unwrap();
     let stop = 300.0;
+    // Every step recorded: the delays are counted in rows.
+    let every_step = "output_interval = 0.01";
     let driver_first = run_text(&car_with(
-        "coupling = \"gauss-seidel\"\norder = [\"driver\", \"powertrain\"]",
+        &format!("coupling = \"gauss-seidel\"\norder = [\"driver\", \"powertrain\"]\n{every_step}"),
         stop,
     ));
     let plant_first = run_text(&car_with(
-        "coupling = \"gauss-seidel\"\norder = [\"powertrain\", \"driver\"]",
+        &format!("coupling = \"gauss-seidel\"\norder = [\"powertrain\", \"driver\"]\n{every_step}"),
         stop,
     ));
-    let jacobi = run_text(&car_with("coupling = \"jacobi\"", stop));
+    let jacobi = run_text(&car_with(
+        &format!("coupling = \"jacobi\"\n{every_step}"),
+        stop,
+    ));
     let speed = "powertrain.vehicle.speed";
     let command = "driver.engine.torqueCommand";
     let torque_in = "powertrain.engine.torqueCommand";

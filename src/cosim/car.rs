@@ -18,12 +18,15 @@
 //! binary at build time, unless a directory or explicit files are given.
 
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use crate::cosim::{CycleSource, Experiment, FmuComponent, System};
+use crate::cosim::{
+    Component, ComponentError, Counts, CycleSource, Exchange, Experiment, FmuComponent, Outputs,
+    Role, STEP_COUNT_TOLERANCE, System, Value, Values, Variable,
+};
 use crate::cycle::Cycle;
 use crate::fmi::{Fmu, ModelDescription};
 use crate::recording::Recording;
@@ -170,7 +173,8 @@ pub struct CarSetup {
     pub step_s: f64,
     /// Stop time, s; by default the last whole step within the cycle.
     pub stop_s: Option<f64>,
-    /// Time between recorded rows, s; by default every step.
+    /// Time between recorded rows, s (a whole number of steps); by default
+    /// [`default_output_interval_s`].
     pub output_interval_s: Option<f64>,
     /// A vehicle data file given to both FMUs (`vehicle.file`).
     pub vehicle_file: Option<PathBuf>,
@@ -185,6 +189,25 @@ pub struct CarSetup {
 
 /// The communication step used unless another is asked for, s.
 pub const DEFAULT_STEP_S: f64 = 0.01;
+
+/// The time between recorded rows unless another is asked for, s: 10 rows a second follow
+/// every gear change and pedal move of the car, where a row every 0.01 s step made result.csv
+/// 45 MB for UDDS and writing it took longer than the co-simulation.
+pub const DEFAULT_OUTPUT_INTERVAL_S: f64 = 0.1;
+
+/// The default time between recorded rows for steps of `step_s`: the whole number of steps
+/// closest to [`DEFAULT_OUTPUT_INTERVAL_S`] without exceeding it, at least one step (every
+/// step when the step is 0.1 s or longer).
+pub fn default_output_interval_s(step_s: f64) -> f64 {
+    let ratio = DEFAULT_OUTPUT_INTERVAL_S / step_s;
+    // The tolerance keeps 0.1 / 0.01 = 9.999999999999998 at 10 steps.
+    let steps = (ratio * (1.0 + STEP_COUNT_TOLERANCE)).floor();
+    if steps.is_finite() && steps > 1.0 {
+        steps * step_s
+    } else {
+        step_s
+    }
+}
 
 impl CarSetup {
     pub fn new(cycle: Cycle) -> CarSetup {
@@ -206,10 +229,10 @@ impl CarSetup {
             Some(stop) => Experiment::new(start, stop, self.step_s)?,
             None => Experiment::up_to(start, self.cycle.end_s(), self.step_s)?,
         };
-        Ok(match self.output_interval_s {
-            Some(interval) => experiment.with_output_interval(interval)?,
-            None => experiment,
-        })
+        let interval = self
+            .output_interval_s
+            .unwrap_or_else(|| default_output_interval_s(self.step_s));
+        Ok(experiment.with_output_interval(interval)?)
     }
 }
 
@@ -225,14 +248,29 @@ pub fn parse_assignment(text: &str) -> Result<(String, String)> {
 
 /// Build the default system for `setup`.
 pub fn build(fmus: &CarFmus, setup: &CarSetup) -> Result<System> {
+    build_with(fmus, setup, None)
+}
+
+/// [`build`], taking the FMU instances from `instances` (reset) when it holds them; they go
+/// back there when the system is dropped.
+pub fn build_reusing(fmus: &CarFmus, setup: &CarSetup, instances: &Instances) -> Result<System> {
+    build_with(fmus, setup, Some(instances))
+}
+
+fn build_with(fmus: &CarFmus, setup: &CarSetup, instances: Option<&Instances>) -> Result<System> {
     let mut system = System::new();
     system.add(Box::new(CycleSource::new("cycle", setup.cycle.clone())))?;
-    let instantiate = |fmu: &Arc<Fmu>, name: &str| {
-        FmuComponent::new(fmu.clone(), name, setup.fmu_logging)
-            .with_context(|| format!("cannot instantiate `{name}` from {}", fmu.label()))
+    let instantiate = |fmu: &Arc<Fmu>, name: &str| -> Result<Box<dyn Component>> {
+        let logging_on = setup.fmu_logging;
+        if let Some(instances) = instances {
+            return instances.lend(fmu, name, logging_on);
+        }
+        let component = FmuComponent::new(fmu.clone(), name, logging_on)
+            .with_context(|| format!("cannot instantiate `{name}` from {}", fmu.label()))?;
+        Ok(Box::new(component))
     };
-    system.add(Box::new(instantiate(&fmus.driver, "driver")?))?;
-    system.add(Box::new(instantiate(&fmus.powertrain, "powertrain")?))?;
+    system.add(instantiate(&fmus.driver, "driver")?)?;
+    system.add(instantiate(&fmus.powertrain, "powertrain")?)?;
     // A connection refused names the FMU files: one of them does not have the interface.
     let files = || {
         format!(
@@ -283,6 +321,163 @@ pub fn build(fmus: &CarFmus, setup: &CarSetup) -> Result<System> {
     Ok(system)
 }
 
+/// FMU instances kept from one run to the next of the same thread (a sweep worker's): a system
+/// built with [`build_reusing`] borrows them, and they come back when it is dropped (after its
+/// run, which terminates them). The next run resets them with fmi2Reset, which the standard
+/// defines as the state right after fmi2Instantiate, instead of freeing and instantiating them:
+/// the results are the same bit for bit.
+#[derive(Default)]
+pub struct Instances {
+    kept: Arc<Mutex<Vec<Kept>>>,
+}
+
+/// An instance between two runs, and what it was instantiated with.
+struct Kept {
+    fmu: Arc<Fmu>,
+    logging_on: bool,
+    component: FmuComponent,
+}
+
+impl Instances {
+    pub fn new() -> Instances {
+        Instances::default()
+    }
+
+    /// How many instances wait for the next run.
+    pub fn len(&self) -> usize {
+        self.kept.lock().map_or(0, |kept| kept.len())
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Free every kept instance (after a failed run: the next starts from fresh instances).
+    pub fn clear(&self) {
+        let kept = match self.kept.lock() {
+            Ok(mut kept) => std::mem::take(&mut *kept),
+            Err(_) => Vec::new(),
+        };
+        drop(kept);
+    }
+
+    /// A kept instance of `fmu` named `name`, reset, or else a new one; on loan to one system.
+    fn lend(&self, fmu: &Arc<Fmu>, name: &str, logging_on: bool) -> Result<Box<dyn Component>> {
+        let kept = self.kept.lock().ok().and_then(|mut kept| {
+            let k = kept.iter().position(|k| {
+                Arc::ptr_eq(&k.fmu, fmu) && k.logging_on == logging_on && k.component.name() == name
+            })?;
+            Some(kept.swap_remove(k))
+        });
+        // An instance that does not reset is freed, and a new one made.
+        let reset = kept.and_then(|mut k| k.component.instance().reset().is_ok().then_some(k));
+        let component = match reset {
+            Some(k) => k.component,
+            None => FmuComponent::new(fmu.clone(), name, logging_on)
+                .with_context(|| format!("cannot instantiate `{name}` from {}", fmu.label()))?,
+        };
+        Ok(Box::new(OnLoan {
+            component: Some(component),
+            fmu: fmu.clone(),
+            logging_on,
+            home: self.kept.clone(),
+        }))
+    }
+}
+
+/// An FMU component lent to one system by [`Instances`]: it behaves as the component, and
+/// goes back when the system drops it.
+struct OnLoan {
+    /// Always `Some` until dropped.
+    component: Option<FmuComponent>,
+    fmu: Arc<Fmu>,
+    logging_on: bool,
+    home: Arc<Mutex<Vec<Kept>>>,
+}
+
+impl OnLoan {
+    #[inline]
+    fn inner(&mut self) -> Result<&mut FmuComponent, ComponentError> {
+        self.component
+            .as_mut()
+            .ok_or_else(|| ComponentError::new("reuse", "the instance was given back"))
+    }
+}
+
+impl Drop for OnLoan {
+    fn drop(&mut self) {
+        if let (Some(component), Ok(mut kept)) = (self.component.take(), self.home.lock()) {
+            kept.push(Kept {
+                fmu: self.fmu.clone(),
+                logging_on: self.logging_on,
+                component,
+            });
+        }
+    }
+}
+
+impl Component for OnLoan {
+    fn name(&self) -> &str {
+        self.component.as_ref().map_or("", |c| c.name())
+    }
+
+    fn variables(&self) -> &[Variable] {
+        self.component.as_ref().map_or(&[], |c| c.variables())
+    }
+
+    fn role(&self) -> Role {
+        self.component.as_ref().map_or(Role::Stepped, |c| c.role())
+    }
+
+    fn bind(
+        &mut self,
+        set: &Exchange,
+        get: &Exchange,
+        connected: Counts,
+    ) -> Result<(), ComponentError> {
+        self.inner()?.bind(set, get, connected)
+    }
+
+    fn set_value(&mut self, variable: usize, value: &Value) -> Result<(), ComponentError> {
+        self.inner()?.set_value(variable, value)
+    }
+
+    fn setup_experiment(&mut self, start: f64, stop: f64) -> Result<(), ComponentError> {
+        self.inner()?.setup_experiment(start, stop)
+    }
+
+    fn enter_initialization_mode(&mut self) -> Result<(), ComponentError> {
+        self.inner()?.enter_initialization_mode()
+    }
+
+    fn exit_initialization_mode(&mut self) -> Result<(), ComponentError> {
+        self.inner()?.exit_initialization_mode()
+    }
+
+    #[inline]
+    fn set_inputs(&mut self, values: &Values) -> Result<(), ComponentError> {
+        self.inner()?.set_inputs(values)
+    }
+
+    #[inline]
+    fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError> {
+        self.inner()?.get_outputs(values, outputs)
+    }
+
+    #[inline]
+    fn do_step(&mut self, time: f64, step: f64) -> Result<(), ComponentError> {
+        self.inner()?.do_step(time, step)
+    }
+
+    fn set_time(&mut self, time: f64) -> Result<(), ComponentError> {
+        self.inner()?.set_time(time)
+    }
+
+    fn terminate(&mut self) -> Result<(), ComponentError> {
+        self.inner()?.terminate()
+    }
+}
+
 /// A finished run of the car.
 pub struct CarRun {
     pub recording: Recording,
@@ -294,8 +489,22 @@ pub struct CarRun {
 /// Build and run the car. A failure mid-run is a [`RunError`](crate::cosim::RunError) inside
 /// the error (downcast it for the rows recorded before the failure).
 pub fn run(fmus: &CarFmus, setup: &CarSetup) -> Result<CarRun> {
+    run_with(fmus, setup, None)
+}
+
+/// [`run`] with the FMU instances of `instances` (see [`Instances`]); after a failure they are
+/// freed, so the next run starts from new ones.
+pub fn run_reusing(fmus: &CarFmus, setup: &CarSetup, instances: &Instances) -> Result<CarRun> {
+    let result = run_with(fmus, setup, Some(instances));
+    if result.is_err() {
+        instances.clear();
+    }
+    result
+}
+
+fn run_with(fmus: &CarFmus, setup: &CarSetup, instances: Option<&Instances>) -> Result<CarRun> {
     let experiment = setup.experiment()?;
-    let system = build(fmus, setup)?;
+    let system = build_with(fmus, setup, instances)?;
     let clock = Instant::now();
     let recording = system
         .run(&experiment)
@@ -331,12 +540,35 @@ mod tests {
     fn the_default_stop_is_the_last_whole_step_of_the_cycle() {
         let cycle = Cycle::new("c", vec![0.0, 10.005], vec![0.0, 1.0], None).unwrap();
         let mut setup = CarSetup::new(cycle);
-        assert_eq!(setup.experiment().unwrap().steps(), 1000);
+        let e = setup.experiment().unwrap();
+        assert_eq!((e.steps(), e.output_every()), (1000, 10));
         setup.stop_s = Some(10.005);
         assert!(setup.experiment().is_err());
         setup.stop_s = Some(5.0);
-        setup.output_interval_s = Some(0.1);
+        setup.output_interval_s = Some(0.01);
         let e = setup.experiment().unwrap();
-        assert_eq!((e.steps(), e.output_every()), (500, 10));
+        assert_eq!((e.steps(), e.output_every()), (500, 1));
+    }
+
+    /// 10 rows a second whatever the step, as whole numbers of steps.
+    #[test]
+    fn the_default_output_interval_is_the_whole_steps_within_a_tenth_of_a_second() {
+        for (step_s, every) in [
+            (0.01, 10),
+            (0.005, 20),
+            (0.001, 100),
+            (0.02, 5),
+            (0.03, 3),
+            (0.04, 2),
+            (0.05, 2),
+            (0.1, 1),
+            (0.5, 1),
+        ] {
+            let cycle = Cycle::new("c", vec![0.0, 30.0], vec![0.0, 1.0], None).unwrap();
+            let mut setup = CarSetup::new(cycle);
+            setup.step_s = step_s;
+            let e = setup.experiment().unwrap();
+            assert_eq!(e.output_every(), every, "step {step_s} s");
+        }
     }
 }

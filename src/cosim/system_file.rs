@@ -4,7 +4,8 @@
 //! step = 0.01                 # communication step, s (default 0.01)
 //! # stop = 600.0              # stop time, s (default: the last whole step of the cycle)
 //! # start = 0.0               # start time, s (default: the cycle's start, else 0)
-//! # output_interval = 0.1     # time between recorded rows, s (default: every step)
+//! # output_interval = 0.1     # time between recorded rows, s (default: 0.1 s, or the whole
+//!                             # number of steps closest below it; at least every step)
 //! coupling = "gauss-seidel"   # or "jacobi"
 //! order = ["driver", "powertrain"]   # Gauss-Seidel only (default: the components' order)
 //! # vehicle = "my_car.toml"   # a vehicle file, given as `vehicle.file` to every FMU that has it
@@ -42,7 +43,9 @@ use anyhow::{Context, Result, anyhow, bail};
 use serde::Deserialize;
 use toml::Spanned;
 
-use crate::cosim::car::{DEFAULT_STEP_S, EMBEDDED_DRIVER_FMU, EMBEDDED_POWERTRAIN_FMU};
+use crate::cosim::car::{
+    DEFAULT_STEP_S, EMBEDDED_DRIVER_FMU, EMBEDDED_POWERTRAIN_FMU, default_output_interval_s,
+};
 use crate::cosim::{
     Causality, Coupling, CycleSource, Experiment, FmuComponent, System, Variability,
 };
@@ -341,12 +344,12 @@ pub fn build(label: &str, text: &str, folder: &Path, fmu_logging: bool) -> Resul
         (None, None) => bail!("system file {label}: `stop` is needed when there is no cycle"),
     }
     .with_context(|| format!("system file {label}: the time grid"))?;
-    let experiment = match file.output_interval {
-        Some(interval) => experiment
-            .with_output_interval(interval)
-            .with_context(|| format!("system file {label}: output_interval"))?,
-        None => experiment,
-    };
+    let experiment = experiment
+        .with_output_interval(
+            file.output_interval
+                .unwrap_or_else(|| default_output_interval_s(step)),
+        )
+        .with_context(|| format!("system file {label}: output_interval"))?;
     Ok(LoadedSystem {
         system,
         experiment,

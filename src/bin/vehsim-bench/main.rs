@@ -4,11 +4,14 @@
 //! - the wall time of each bundled cycle at 0.01 s with both FMUs, and the real-time factor;
 //! - the master's own cost per step, measured with trivial FMUs (`trivial.c`, compiled here with
 //!   the system C compiler, exchanging exactly the variables of the real FMUs) against the FMUs'
-//!   cost, with and without recording;
+//!   cost, recording at the default output interval (0.1 s, as `vehsim run`), every step, and
+//!   the summary's columns only;
 //! - peak memory (the process's resident high-water mark);
 //! - the time fmpy takes to drive the same two FMUs with the same step in a Python loop
 //!   (`tests/fmpy/cosim_loop.py`, with the repository's `.venv`), and the ratio;
-//! - runs per second on UDDS with 1 and 2 worker threads (as `vehsim sweep` runs them) and the
+//! - the time to write result.csv after a run at the default output interval;
+//! - runs per second on UDDS with 1 and 2 worker threads (as `vehsim sweep` runs them: one FMU
+//!   instance set per worker, reset between runs, beside new instances per run) and the
 //!   scaling.
 //!
 //! Options: `--repeat N` (runs per timing, the fastest is kept; default 3), `--no-fmpy`,
@@ -207,8 +210,15 @@ fn fmpy(cycle: &str) -> Result<Fmpy> {
     })
 }
 
-/// Runs per second of `runs` UDDS runs on `threads` workers.
-fn throughput(fmus: &CarFmus, udds: &Cycle, threads: usize, runs: usize) -> Result<f64> {
+/// Runs per second of `runs` UDDS runs on `threads` workers, the instances made as
+/// `instancing` says.
+fn throughput(
+    fmus: &CarFmus,
+    udds: &Cycle,
+    threads: usize,
+    runs: usize,
+    instancing: sweep::Instancing,
+) -> Result<f64> {
     let variation = sweep::Variation {
         cycle: udds.name.clone(),
         parameters: Vec::new(),
@@ -217,7 +227,7 @@ fn throughput(fmus: &CarFmus, udds: &Cycle, threads: usize, runs: usize) -> Resu
         .map(|_| sweep::setup(&variation, udds.clone(), car::DEFAULT_STEP_S))
         .collect();
     let clock = Instant::now();
-    sweep::run_all(fmus, &setups, threads, &|_| {})?;
+    sweep::run_all_with(fmus, &setups, threads, instancing, &|_| {})?;
     Ok(setups.len() as f64 / clock.elapsed().as_secs_f64())
 }
 
@@ -262,13 +272,30 @@ fn main() -> Result<()> {
         drop(car::build(&fmus, &CarSetup::new(Cycle::bundled("udds")?))?);
         instantiation_s = instantiation_s.min(clock.elapsed().as_secs_f64());
     }
+    // The same with the instances of the last build reset (fmi2Reset) instead of made anew.
+    let instances = car::Instances::new();
+    let mut reuse_s = f64::INFINITY;
+    for _ in 0..options.repeat + 1 {
+        let clock = Instant::now();
+        drop(car::build_reusing(
+            &fmus,
+            &CarSetup::new(Cycle::bundled("udds")?),
+            &instances,
+        )?);
+        reuse_s = reuse_s.min(clock.elapsed().as_secs_f64());
+    }
     println!(
         "building the car system (instantiating both FMUs, resolving the connections, once per \
-         run): {:.2} ms",
-        instantiation_s * 1e3
+         run): {:.2} ms; with the last run's instances reset instead (as a sweep worker): {:.2} ms",
+        instantiation_s * 1e3,
+        reuse_s * 1e3
     );
 
-    println!("\nfull co-simulation, driver.fmu + powertrain.fmu, step 0.01 s, default recording");
+    println!(
+        "\nfull co-simulation, driver.fmu + powertrain.fmu, step 0.01 s, default recording (as \
+         vehsim run: the default columns every {} s)",
+        car::DEFAULT_OUTPUT_INTERVAL_S
+    );
     println!(
         "  {:<8}{:>9}{:>10}{:>10}{:>14}{:>13}{:>13}",
         "cycle", "steps", "wall ms", "CPU ms", "CPU ns/step", "real-time x", "(CPU) x"
@@ -307,41 +334,44 @@ fn main() -> Result<()> {
     let steps = CarSetup::new(udds.clone()).experiment()?.steps() as f64;
     let mut summary_only = CarSetup::new(udds.clone());
     summary_only.record = Some(Vec::new());
-    let mut sparse = CarSetup::new(udds.clone());
-    sparse.output_interval_s = Some(0.1);
+    let mut every_step = CarSetup::new(udds.clone());
+    every_step.output_interval_s = Some(every_step.step_s);
+    let mut summary_every_step = summary_only.clone();
+    summary_every_step.output_interval_s = Some(summary_every_step.step_s);
     let real_summary_only = fastest(&fmus, &summary_only, options.repeat)?;
-    let real_sparse = fastest(&fmus, &sparse, options.repeat)?;
+    let real_every_step = fastest(&fmus, &every_step, options.repeat)?;
+    let real_summary_every_step = fastest(&fmus, &summary_every_step, options.repeat)?;
 
     let scratch = tempfile::tempdir()?;
     let trivial = CarFmus::load(&trivial_fmus(scratch.path())?)?;
     let trivial_default = fastest(&trivial, &CarSetup::new(udds.clone()), options.repeat)?;
     let trivial_summary_only = fastest(&trivial, &summary_only, options.repeat)?;
-    let trivial_sparse = fastest(&trivial, &sparse, options.repeat)?;
+    let trivial_every_step = fastest(&trivial, &every_step, options.repeat)?;
     let per_step = |s: f64| s / steps * 1e9;
     println!("\nthe master's own cost, UDDS ({steps} steps), CPU ns per step");
     println!(
-        "  {:<46}{:>10}{:>12}{:>10}",
+        "  {:<52}{:>10}{:>12}{:>10}",
         "", "real FMUs", "trivial", "master %"
     );
     for (label, real, trivial) in [
         (
-            "recording the default columns every step",
+            "recording the default columns every 0.1 s (default)",
             udds_time,
             trivial_default,
         ),
         (
-            "recording the default columns every 0.1 s",
-            real_sparse,
-            trivial_sparse,
+            "recording the default columns every step",
+            real_every_step,
+            trivial_every_step,
         ),
         (
-            "recording the summary's 4 columns every step",
+            "recording the summary's 4 columns every 0.1 s",
             real_summary_only,
             trivial_summary_only,
         ),
     ] {
         println!(
-            "  {:<46}{:>10.0}{:>12.0}{:>9.1}%",
+            "  {:<52}{:>10.0}{:>12.0}{:>9.1}%",
             label,
             per_step(real.cpu_s),
             per_step(trivial.cpu_s),
@@ -349,10 +379,28 @@ fn main() -> Result<()> {
         );
     }
     println!(
-        "  recording the default columns costs {:.1} % of the run every step, {:.1} % every \
-         0.1 s (against the summary's 4 columns every step)",
+        "  recording the default columns costs {:.1} % of the run every 0.1 s (against the \
+         summary's 4 columns every 0.1 s), {:.1} % every step (against the 4 columns every step)",
         (udds_time.cpu_s - real_summary_only.cpu_s) / udds_time.cpu_s * 100.0,
-        (real_sparse.cpu_s - real_summary_only.cpu_s) / real_sparse.cpu_s * 100.0
+        (real_every_step.cpu_s - real_summary_every_step.cpu_s) / real_every_step.cpu_s * 100.0
+    );
+
+    // What a user also waits for after the run: result.csv.
+    let recorded = car::run(&fmus, &CarSetup::new(udds.clone()))?.recording;
+    let result_csv = scratch.path().join("result.csv");
+    let mut write_s = f64::INFINITY;
+    for _ in 0..options.repeat {
+        let cpu = thread_cpu_s();
+        recorded.write_csv(&result_csv)?;
+        write_s = write_s.min(thread_cpu_s() - cpu);
+    }
+    println!(
+        "  writing result.csv after the run (default columns every 0.1 s, {} rows, {:.1} MB): \
+         {:.1} ms CPU, {:.1} % of the run's",
+        recorded.len(),
+        std::fs::metadata(&result_csv).map_or(0.0, |m| m.len() as f64 / 1e6),
+        write_s * 1e3,
+        write_s / udds_time.cpu_s * 100.0
     );
 
     println!(
@@ -405,13 +453,21 @@ fn main() -> Result<()> {
     }
 
     println!(
-        "\nthroughput, UDDS, summary columns only, {} runs per worker (as vehsim sweep runs)",
+        "\nthroughput, UDDS, summary columns only, {} runs per worker (as vehsim sweep runs: \
+         one FMU instance set per worker, reset between runs; beside it new instances per run)",
         options.throughput_runs
     );
-    let one = throughput(&fmus, &udds, 1, options.throughput_runs)?;
-    let two = throughput(&fmus, &udds, 2, options.throughput_runs)?;
-    println!("  1 worker  {one:>7.2} runs/s");
-    println!("  2 workers {two:>7.2} runs/s: scaling {:.2} x", two / one);
+    let runs = options.throughput_runs;
+    let one = throughput(&fmus, &udds, 1, runs, sweep::Instancing::PerWorker)?;
+    let one_fresh = throughput(&fmus, &udds, 1, runs, sweep::Instancing::PerRun)?;
+    let two = throughput(&fmus, &udds, 2, runs, sweep::Instancing::PerWorker)?;
+    let two_fresh = throughput(&fmus, &udds, 2, runs, sweep::Instancing::PerRun)?;
+    println!("  1 worker  {one:>7.2} runs/s ({one_fresh:.2} with new instances per run)");
+    println!(
+        "  2 workers {two:>7.2} runs/s ({two_fresh:.2} with new instances per run): scaling \
+         {:.2} x",
+        two / one
+    );
 
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!(
