@@ -179,6 +179,7 @@ impl Plant {
         x
     }
 
+    #[inline(always)]
     fn driveline(&self, engine_speed: f64, vehicle_speed: f64, gear: usize) -> Driveline {
         let wheel_speed = self.wheel.speed_rad_s(vehicle_speed);
         let output_speed = self.differential.gearing.input_speed(wheel_speed);
@@ -537,7 +538,12 @@ impl Plant {
         let k2 = self.rates_moving(e2, v2, u, motion, locked).0;
         let (e3, v3) = (x[E] + k2[E] * (0.75 * h), x[V] + k2[V] * (0.75 * h));
         let k3 = self.rates_moving(e3, v3, u, motion, locked).0;
-        x + (k1 * (2.0 / 9.0) + k2 * (1.0 / 3.0) + k3 * (4.0 / 9.0)) * h
+        // x + (k1 2/9 + k2 1/3 + k3 4/9) h, element by element in one pass.
+        let mut next = *x;
+        for i in 0..state::COUNT {
+            next[i] += (k1[i] * (2.0 / 9.0) + k2[i] * (1.0 / 3.0) + k3[i] * (4.0 / 9.0)) * h;
+        }
+        next
     }
 
     /// Sets the vehicle speed to exactly zero, booking its remaining kinetic energy as brake

@@ -228,7 +228,7 @@ impl Engine {
     /// Torque and fuel for a torque command at a speed: the command limited between the
     /// closed-throttle and the maximum torque, raised by the stall guard below idle; with the
     /// fuel cut the engine is motored.
-    #[inline]
+    #[inline(always)]
     pub fn operate(&self, speed_rad_s: f64, torque_command_nm: f64) -> EngineOutput {
         let p = self.at_speed(speed_rad_s);
         let (torque, fuel_cut) = self.torque_at(&p, speed_rad_s, torque_command_nm);
@@ -250,7 +250,7 @@ impl Engine {
         self.torque_at(&p, speed_rad_s, torque_command_nm).0
     }
 
-    #[inline]
+    #[inline(always)]
     fn torque_at(&self, p: &SpeedPoint, speed_rad_s: f64, torque_command_nm: f64) -> (f64, bool) {
         let closed = self.closed_throttle.eval_segment(p.segment);
         if self.fuel_is_cut(speed_rad_s, torque_command_nm) {
@@ -312,7 +312,7 @@ impl Engine {
         self.fuel_rate_at(&self.at_speed(speed_rad_s), torque_nm)
     }
 
-    #[inline]
+    #[inline(always)]
     fn fuel_rate_at(&self, p: &SpeedPoint, torque_nm: f64) -> f64 {
         // Below the lowest map speed the segment is clamped to that speed; the rate scales with
         // speed from there (constant fuel per revolution).
@@ -320,6 +320,7 @@ impl Engine {
         per_revolution_scale * self.fuel_rate_in_speed_range(p.segment, torque_nm)
     }
 
+    #[inline(always)]
     fn fuel_rate_in_speed_range(&self, speed: Segment, torque_nm: f64) -> f64 {
         if torque_nm >= self.lowest_map_torque_nm {
             return self.fuel_map.eval_segment_x(speed, torque_nm);

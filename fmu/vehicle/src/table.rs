@@ -196,7 +196,7 @@ impl Table1 {
     /// segment counts, which only overstates the slope there).
     #[inline]
     pub fn bounds_over(&self, lo: f64, hi: f64) -> TableBounds {
-        let first = locate(&self.x, lo).0;
+        let first = locate_hinted(&self.x, lo, &self.hint).0;
         // Mostly the interval is short and lies in one segment.
         let last = if hi < self.x[first + 1] {
             first
@@ -281,7 +281,7 @@ impl Table2 {
 
     /// The value with `x` already located (a segment on a table with the same `x`
     /// breakpoints, see [`Table2::x`]).
-    #[inline]
+    #[inline(always)]
     pub fn eval_segment_x(&self, sx: Segment, v: f64) -> f64 {
         let (i, fx) = (sx.index, sx.fraction);
         let (j, fy) = locate_hinted(&self.y, v, &self.hint_y);

@@ -76,7 +76,7 @@ impl TorqueConverter {
     }
 
     /// Pump and turbine torques at the given shaft speeds.
-    #[inline]
+    #[inline(always)]
     pub fn torques(&self, pump_speed_rad_s: f64, turbine_speed_rad_s: f64) -> ConverterTorques {
         let pump = pump_speed_rad_s.max(0.0);
         if turbine_speed_rad_s <= pump {
@@ -86,6 +86,7 @@ impl TorqueConverter {
         }
     }
 
+    #[inline(always)]
     fn driving_torques(&self, pump_rad_s: f64, turbine_rad_s: f64) -> ConverterTorques {
         if pump_rad_s <= 0.0 {
             return ConverterTorques {
@@ -104,6 +105,7 @@ impl TorqueConverter {
         }
     }
 
+    #[inline(always)]
     fn overrun_torques(&self, pump_rad_s: f64, turbine_rad_s: f64) -> ConverterTorques {
         let inverse_ratio = pump_rad_s / turbine_rad_s;
         let turbine_rpm = rad_per_s_to_rpm(turbine_rad_s);

@@ -99,7 +99,7 @@ impl Wheel {
     /// An explicit integrator keeps it for all the stages of a step, so that a stage which
     /// overshoots zero speed does not see the brakes push the car forward again: the step then
     /// crosses zero, and the integrator stops it there.
-    #[inline]
+    #[inline(always)]
     pub fn forces_moving(
         &self,
         speed_m_s: f64,
