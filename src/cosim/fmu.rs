@@ -199,7 +199,8 @@ impl Component for FmuComponent {
         self.instance.exit_initialization_mode().map_err(failed)
     }
 
-    #[inline]
+    // Inlined into the engine's set_step_get: one call per component and step.
+    #[inline(always)]
     fn set_inputs(&mut self, values: &Values) -> Result<(), ComponentError> {
         let (refs, instance) = (&self.set, &mut self.instance);
         if !refs.real.is_empty() {
@@ -220,7 +221,8 @@ impl Component for FmuComponent {
         Ok(())
     }
 
-    #[inline]
+    // Inlined into the engine's set_step_get: one call per component and step.
+    #[inline(always)]
     fn get_outputs(&mut self, values: &mut Values, outputs: Outputs) -> Result<(), ComponentError> {
         let (refs, instance) = (&self.get, &mut self.instance);
         let n = match outputs {
@@ -250,7 +252,8 @@ impl Component for FmuComponent {
         Ok(())
     }
 
-    #[inline]
+    // Inlined into the engine's set_step_get: one call per component and step.
+    #[inline(always)]
     fn do_step(&mut self, time: f64, step: f64) -> Result<(), ComponentError> {
         self.instance.do_step(time, step).map_err(failed)
     }
