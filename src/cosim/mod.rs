@@ -58,7 +58,10 @@
 //! get per type and component, a `doStep`, and copies between buffers: no allocation, no
 //! string work, no map lookups. The get of a step whose row is not recorded reads only the
 //! outputs the connections need (they come first in each buffer); the recorded-only outputs
-//! are read, in the same call, on the steps whose row is recorded.
+//! are read, in the same call, on the steps whose row is recorded. In Gauss-Seidel a stepped
+//! component costs one dynamic call per step ([`Component::set_step_get`]), a source one
+//! ([`Component::outputs_at`]). Recorded rows are gathered in a small row-major chunk and
+//! appended to the recording's columns every 64 rows.
 //!
 //! # Errors
 //!
