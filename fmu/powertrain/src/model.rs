@@ -30,6 +30,10 @@ struct Running {
     road_inputs: (f64, f64),
     #[serde(skip, default)]
     road: Option<RoadConditions>,
+    /// The communication step last found to need at most `plant::MAX_SUBSTEPS_PER_STEP`
+    /// substeps (0: none yet): the count is worked out again only for a new step size.
+    #[serde(skip, default)]
+    step_within_limit_s: f64,
 }
 
 /// The Real inputs, in the order they are checked and reported.
@@ -212,6 +216,7 @@ impl fmi2::Model for Powertrain {
             settings,
             road_inputs: (0.0, 0.0),
             road: None,
+            step_within_limit_s: 0.0,
         };
         let inputs = running.inputs(store)?;
         running.state = running
@@ -235,15 +240,19 @@ impl fmi2::Model for Powertrain {
             .as_mut()
             .ok_or_else(|| Failure::Error("doStep before initialization".to_string()))?;
         let inputs = running.inputs(store).map_err(Failure::Error)?;
-        let substeps = plant::substep_count(step, running.settings.solver_step_s);
-        if substeps > plant::MAX_SUBSTEPS_PER_STEP {
-            // Refused rather than computed for hours: the importer may retry with a smaller step.
-            return Err(Failure::Discard(format!(
-                "a communication step of {step} s needs {substeps} substeps of solver.step = {} s, \
-                 more than {}",
-                running.settings.solver_step_s,
-                plant::MAX_SUBSTEPS_PER_STEP
-            )));
+        if step != running.step_within_limit_s {
+            let substeps = plant::substep_count(step, running.settings.solver_step_s);
+            if substeps > plant::MAX_SUBSTEPS_PER_STEP {
+                // Refused rather than computed for hours: the importer may retry with a smaller
+                // step.
+                return Err(Failure::Discard(format!(
+                    "a communication step of {step} s needs {substeps} substeps of solver.step = {} s, \
+                     more than {}",
+                    running.settings.solver_step_s,
+                    plant::MAX_SUBSTEPS_PER_STEP
+                )));
+            }
+            running.step_within_limit_s = step;
         }
         running.state = running.plant.advance(
             &running.state,
