@@ -266,14 +266,7 @@ pub const OUTCOME_COLUMNS: [&str; 8] = [
 /// first appearance; empty where a variation leaves it), then [`OUTCOME_COLUMNS`]. Numbers are
 /// written in their shortest exact form, so they read back bit for bit.
 pub fn table_csv(variations: &[Variation], outcomes: &[Outcome]) -> String {
-    let mut names: Vec<&str> = Vec::new();
-    for v in variations {
-        for (name, _) in &v.parameters {
-            if !names.contains(&name.as_str()) {
-                names.push(name);
-            }
-        }
-    }
+    let names = parameter_names(variations);
     let mut out = String::from("cycle");
     for name in names.iter().chain(&OUTCOME_COLUMNS) {
         out.push(',');
@@ -304,6 +297,132 @@ pub fn table_csv(variations: &[Variation], outcomes: &[Outcome]) -> String {
     out
 }
 
+/// The names of the table's parameter columns: every name any variation sets, in order of first
+/// appearance.
+fn parameter_names(variations: &[Variation]) -> Vec<&str> {
+    let mut names: Vec<&str> = Vec::new();
+    for v in variations {
+        for (name, _) in &v.parameters {
+            if !names.contains(&name.as_str()) {
+                names.push(name);
+            }
+        }
+    }
+    names
+}
+
+/// The outcome columns' values, in the order of [`OUTCOME_COLUMNS`].
+fn outcome_values(o: &Outcome) -> [f64; 8] {
+    [
+        o.distance_km,
+        o.fuel_mass_g,
+        o.fuel_economy_km_per_l,
+        o.fuel_consumption_l_per_100km,
+        o.fuel_economy_mpg,
+        o.rms_error_kmh,
+        o.epa_violation_s,
+        o.wall_time_s,
+    ]
+}
+
+/// The table as a Parquet file: the columns of [`table_csv`], `cycle` and the parameters as
+/// UTF-8 strings (a parameter a variation leaves is null), the outcomes as doubles, in one row
+/// group, uncompressed.
+pub fn write_parquet(path: &Path, variations: &[Variation], outcomes: &[Outcome]) -> Result<()> {
+    use std::sync::Arc;
+
+    use parquet::basic::{LogicalType, Repetition, Type as Physical};
+    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+
+    let rows = variations.len().min(outcomes.len());
+    let names = parameter_names(variations);
+    let text_column = |name: &str, repetition: Repetition| {
+        Type::primitive_type_builder(name, Physical::BYTE_ARRAY)
+            .with_repetition(repetition)
+            .with_logical_type(Some(LogicalType::String))
+            .build()
+            .map(Arc::new)
+    };
+    let mut fields = vec![text_column("cycle", Repetition::REQUIRED)?];
+    for name in &names {
+        fields.push(text_column(name, Repetition::OPTIONAL)?);
+    }
+    for name in OUTCOME_COLUMNS {
+        fields.push(Arc::new(
+            Type::primitive_type_builder(name, Physical::DOUBLE)
+                .with_repetition(Repetition::REQUIRED)
+                .build()?,
+        ));
+    }
+    let schema = Arc::new(
+        Type::group_type_builder("sweep")
+            .with_fields(fields)
+            .build()?,
+    );
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let properties = Arc::new(WriterProperties::builder().build());
+    let mut writer = SerializedFileWriter::new(file, schema, properties)?;
+    let mut group = writer.next_row_group()?;
+    let missing = || anyhow::anyhow!("{}: fewer columns than the schema", path.display());
+    // Columns in the schema's order: cycle, the parameters, the outcomes.
+    let cycles: Vec<ByteArray> = variations[..rows]
+        .iter()
+        .map(|v| ByteArray::from(v.cycle.as_str()))
+        .collect();
+    let mut column = group.next_column()?.ok_or_else(missing)?;
+    column
+        .typed::<ByteArrayType>()
+        .write_batch(&cycles, None, None)?;
+    column.close()?;
+    for name in &names {
+        let mut values = Vec::new();
+        let mut present = Vec::with_capacity(rows);
+        for v in &variations[..rows] {
+            match v.parameters.iter().find(|(n, _)| n == name) {
+                Some((_, value)) => {
+                    values.push(ByteArray::from(value.as_str()));
+                    present.push(1);
+                }
+                None => present.push(0),
+            }
+        }
+        let mut column = group.next_column()?.ok_or_else(missing)?;
+        column
+            .typed::<ByteArrayType>()
+            .write_batch(&values, Some(&present), None)?;
+        column.close()?;
+    }
+    for k in 0..OUTCOME_COLUMNS.len() {
+        let values: Vec<f64> = outcomes[..rows]
+            .iter()
+            .map(|o| outcome_values(o)[k])
+            .collect();
+        let mut column = group.next_column()?.ok_or_else(missing)?;
+        column
+            .typed::<DoubleType>()
+            .write_batch(&values, None, None)?;
+        column.close()?;
+    }
+    group.close()?;
+    writer
+        .close()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+/// The format of the sweep's table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TableFormat {
+    /// sweep.csv
+    Csv,
+    /// sweep.parquet
+    Parquet,
+}
+
 /// `vehsim sweep`: the arguments.
 #[derive(Debug, Args)]
 pub struct SweepArgs {
@@ -325,9 +444,12 @@ pub struct SweepArgs {
     /// Worker threads [default: one per core].
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
-    /// Output folder: sweep.csv is written there.
+    /// Output folder: sweep.csv (or sweep.parquet) is written there.
     #[arg(long, value_name = "DIR", default_value = "out/sweep")]
     pub out: PathBuf,
+    /// The table's format: CSV, or Parquet (strings and doubles, uncompressed).
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: TableFormat,
     /// Folder with powertrain.fmu and driver.fmu to use instead of the embedded ones.
     #[arg(long, value_name = "DIR")]
     pub fmu_dir: Option<PathBuf>,
@@ -407,9 +529,19 @@ pub fn execute(args: &SweepArgs) -> Result<()> {
     let wall_s = clock.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let table = args.out.join("sweep.csv");
-    std::fs::write(&table, table_csv(&variations, &outcomes))
-        .with_context(|| format!("cannot write {}", table.display()))?;
+    let table = match args.format {
+        TableFormat::Csv => {
+            let table = args.out.join("sweep.csv");
+            std::fs::write(&table, table_csv(&variations, &outcomes))
+                .with_context(|| format!("cannot write {}", table.display()))?;
+            table
+        }
+        TableFormat::Parquet => {
+            let table = args.out.join("sweep.parquet");
+            write_parquet(&table, &variations, &outcomes)?;
+            table
+        }
+    };
     if !args.quiet {
         println!(
             "vehsim sweep: {} runs on {} threads in {:.2} s ({:.1} runs/s); wrote {}",
@@ -468,6 +600,75 @@ mod tests {
         ];
         let e = grid(&twice, &["udds".into()]).unwrap_err().to_string();
         assert!(e.contains("given twice"), "{e}");
+    }
+
+    /// The Parquet table reads back, with the same crate, to the same strings, nulls and
+    /// doubles bit for bit.
+    #[test]
+    fn the_parquet_table_reads_back_exactly() {
+        use parquet::file::reader::{FileReader, SerializedFileReader};
+        use parquet::record::Field;
+
+        let variations = vec![
+            Variation {
+                cycle: "udds".into(),
+                parameters: vec![("powertrain.vehicle.mass".into(), "1300".into())],
+            },
+            Variation {
+                cycle: "hwfet".into(),
+                parameters: vec![("driver.tcu.shiftSpeedScale".into(), "0.8".into())],
+            },
+        ];
+        let outcome = |x: f64| Outcome {
+            distance_km: 11.989 + x,
+            fuel_mass_g: 0.1 + 0.2 + x,
+            fuel_economy_km_per_l: 10.940_5 + x,
+            fuel_consumption_l_per_100km: 9.14,
+            fuel_economy_mpg: 25.73,
+            rms_error_kmh: 1e-300,
+            epa_violation_s: -0.0,
+            wall_time_s: 0.123_456_789_012_345_67,
+        };
+        let outcomes = vec![outcome(0.0), outcome(1.0 / 3.0)];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("sweep.parquet");
+        write_parquet(&path, &variations, &outcomes).unwrap();
+
+        let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
+        let rows: Vec<Vec<(String, Field)>> = reader
+            .get_row_iter(None)
+            .unwrap()
+            .map(|row| {
+                row.unwrap()
+                    .get_column_iter()
+                    .map(|(name, field)| (name.clone(), field.clone()))
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows.len(), 2);
+        let names: Vec<&str> = rows[0].iter().map(|(n, _)| n.as_str()).collect();
+        let mut expected = vec![
+            "cycle",
+            "powertrain.vehicle.mass",
+            "driver.tcu.shiftSpeedScale",
+        ];
+        expected.extend(OUTCOME_COLUMNS);
+        assert_eq!(names, expected);
+        for (row, (variation, outcome)) in rows.iter().zip(variations.iter().zip(&outcomes)) {
+            assert_eq!(row[0].1, Field::Str(variation.cycle.clone()));
+            for (name, field) in &row[1..3] {
+                match variation.parameters.iter().find(|(n, _)| n == name) {
+                    Some((_, value)) => assert_eq!(*field, Field::Str(value.clone())),
+                    None => assert_eq!(*field, Field::Null),
+                }
+            }
+            for ((name, field), value) in row[3..].iter().zip(outcome_values(outcome)) {
+                let Field::Double(read) = field else {
+                    panic!("{name}: {field:?}")
+                };
+                assert_eq!(read.to_bits(), value.to_bits(), "{name}");
+            }
+        }
     }
 
     #[test]

@@ -252,3 +252,55 @@ fn reused_instances_give_the_results_of_new_ones() {
         .recording;
     assert_eq!(after, fresh);
 }
+
+/// `--format parquet` writes sweep.parquet with the figures of sweep.csv, bit for bit.
+#[test]
+fn the_parquet_table_holds_the_figures_of_the_csv_table() {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    use parquet::record::Field;
+
+    let dir = tempfile::tempdir().unwrap();
+    let (csv_dir, parquet_dir) = (dir.path().join("csv"), dir.path().join("parquet"));
+    for (format, out) in [("csv", &csv_dir), ("parquet", &parquet_dir)] {
+        let sweep = vehsim(&[
+            "sweep",
+            "--grid",
+            "powertrain.vehicle.mass=1300,1700",
+            "--cycle",
+            "us06",
+            "--format",
+            format,
+            "-q",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(sweep.status.success(), "{}", text(&sweep.stderr));
+    }
+    assert!(!parquet_dir.join("sweep.csv").exists());
+    let csv_rows = table(&csv_dir);
+    let file = std::fs::File::open(parquet_dir.join("sweep.parquet")).unwrap();
+    let reader = SerializedFileReader::new(file).unwrap();
+    let rows: Vec<_> = reader
+        .get_row_iter(None)
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(rows.len(), csv_rows.len());
+    for (row, csv_row) in rows.iter().zip(&csv_rows) {
+        let columns: Vec<_> = row.get_column_iter().collect();
+        let names: Vec<&str> = columns.iter().map(|(n, _)| n.as_str()).collect();
+        let csv_names: Vec<&str> = csv_row.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, csv_names);
+        for ((name, field), (_, csv_text)) in columns.iter().zip(csv_row) {
+            match field {
+                Field::Str(s) => assert_eq!(s, csv_text, "{name}"),
+                Field::Double(v) if *name == "wall_time_s" => assert!(*v > 0.0),
+                Field::Double(v) => {
+                    let csv_value: f64 = csv_text.parse().unwrap();
+                    assert_eq!(v.to_bits(), csv_value.to_bits(), "{name}");
+                }
+                other => panic!("{name}: {other:?}"),
+            }
+        }
+    }
+}
