@@ -182,7 +182,6 @@ const SYSTEM_CONFLICTS: [&str; 10] = [
 
 /// The whole program: parse the arguments, run, and turn any error into one line on stderr.
 pub fn main() -> ExitCode {
-    end_quietly_on_a_closed_pipe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => return usage_error(e),
@@ -194,21 +193,6 @@ pub fn main() -> ExitCode {
             eprintln!("error: {message}");
             ExitCode::FAILURE
         }
-    }
-}
-
-/// Rust starts programs with SIGPIPE ignored, so printing to a closed pipe (`vehsim run ... |
-/// head`) made `println!` panic; with the default action the process ends quietly, as other
-/// command-line tools do.
-fn end_quietly_on_a_closed_pipe() {
-    const SIGPIPE: i32 = 13;
-    const SIG_DFL: usize = 0;
-    unsafe extern "C" {
-        fn signal(signal: i32, handler: usize) -> usize;
-    }
-    // SAFETY: setting a signal's action to its default, before any other thread exists.
-    unsafe {
-        signal(SIGPIPE, SIG_DFL);
     }
 }
 

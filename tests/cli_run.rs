@@ -406,22 +406,3 @@ fn a_vehicle_file_reaches_both_fmus() {
     let (heavier, _) = fuel(Some(&heavy), "heavy");
     assert!(heavier > built_in * 1.03, "{built_in} g → {heavier} g");
 }
-
-/// Output into a pipe closed early (`vehsim run ... | head -3`) ends the program without a
-/// panic message.
-#[test]
-fn a_closed_output_pipe_ends_the_run_quietly() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vehsim"))
-        .args(["run", "--cycle", "us06", "--stop", "30", "--no-plots", "--out"])
-        .arg(dir.path().join("o"))
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let out = child.wait_with_output().unwrap();
-    let stderr = text(&out.stderr);
-    assert!(!stderr.contains("panicked"), "{stderr}");
-}
