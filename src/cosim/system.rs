@@ -604,13 +604,24 @@ struct Calls {
     get_any: bool,
 }
 
+/// One component of a run with what its steps need at hand (one bounds check instead of one
+/// per array).
+struct Unit {
+    component: Box<dyn Component>,
+    /// The values of its inputs, in the order of its set list.
+    inputs: Values,
+    /// The copies that feed them.
+    feed: Feed,
+    calls: Calls,
+}
+
 /// A system resolved into index arrays, so that a step does no lookup, string work or
 /// allocation.
 struct Run {
-    components: Vec<Box<dyn Component>>,
+    /// Per component: the component, its inputs, what feeds them and what it is asked.
+    units: Vec<Unit>,
     start_values: Vec<(VariableRef, Value)>,
-    /// Per component: the variables it gets set each step, and their values.
-    inputs: Vec<Values>,
+    /// Per component: the variables it gets set each step (their values are its unit's).
     set_lists: Vec<Exchange>,
     /// Per component: the variables read from it, and their values. Of each type the connected
     /// outputs come first (read every step); the recorded-only ones follow (read on the steps
@@ -618,9 +629,6 @@ struct Run {
     outputs: Vec<Values>,
     get_lists: Vec<Exchange>,
     connected: Vec<Counts>,
-    calls: Vec<Calls>,
-    /// Per destination component: the copies feeding its inputs.
-    feeds: Vec<Feed>,
     rows: Rows,
     /// Stepped components in Gauss-Seidel order, and the sources.
     stepped: Vec<usize>,
@@ -665,7 +673,7 @@ impl Run {
             columns.push((r.component, lane, slot));
         }
         let rows = Rows::plan(&columns, &get_lists);
-        let calls = (0..n)
+        let calls: Vec<Calls> = (0..n)
             .map(|c| Calls {
                 set_inputs: !set_lists[c].is_empty(),
                 get_connected: !connected[c].is_empty(),
@@ -678,16 +686,26 @@ impl Run {
         if let Some(Coupling::GaussSeidel { order: Some(order) }) = &system.coupling {
             stepped = system.stepping_order(order)?;
         }
+        let units = system
+            .components
+            .into_iter()
+            .zip(feeds)
+            .zip(calls)
+            .zip(&set_lists)
+            .map(|(((component, feed), calls), set)| Unit {
+                component,
+                inputs: Values::for_exchange(set),
+                feed,
+                calls,
+            })
+            .collect();
         Ok(Run {
-            inputs: set_lists.iter().map(Values::for_exchange).collect(),
             outputs: get_lists.iter().map(Values::for_exchange).collect(),
-            components: system.components,
+            units,
             start_values: system.start_values,
             set_lists,
             get_lists,
             connected,
-            calls,
-            feeds,
             rows,
             stepped,
             sources,
@@ -700,7 +718,7 @@ impl Run {
     #[inline(never)]
     fn failure(&self, c: usize, time: f64, e: ComponentError) -> CosimError {
         CosimError::Component {
-            component: self.components[c].name().to_owned(),
+            component: self.units[c].component.name().to_owned(),
             call: e.call,
             time,
             message: e.message,
@@ -724,18 +742,19 @@ impl Run {
     /// Set `c`'s inputs from the latest outputs it is connected to.
     #[inline]
     fn feed(&mut self, c: usize, time: f64) -> Result<(), CosimError> {
-        self.feeds[c].copy(&mut self.inputs[c], &self.outputs);
-        if !self.calls[c].set_inputs {
+        let unit = &mut self.units[c];
+        unit.feed.copy(&mut unit.inputs, &self.outputs);
+        if !unit.calls.set_inputs {
             return Ok(());
         }
-        let result = self.components[c].set_inputs(&self.inputs[c]);
+        let result = unit.component.set_inputs(&unit.inputs);
         self.check(c, time, result)
     }
 
     /// Whether `c` has any of `outputs` to read.
     #[inline]
     fn wants(&self, c: usize, outputs: Outputs) -> bool {
-        let calls = self.calls[c];
+        let calls = self.units[c].calls;
         match outputs {
             Outputs::Connected => calls.get_connected,
             Outputs::All => calls.get_any,
@@ -748,13 +767,15 @@ impl Run {
         if !self.wants(c, outputs) {
             return Ok(());
         }
-        let result = self.components[c].get_outputs(&mut self.outputs[c], outputs);
+        let result = self.units[c]
+            .component
+            .get_outputs(&mut self.outputs[c], outputs);
         self.check(c, time, result)
     }
 
     #[inline]
     fn step(&mut self, c: usize, time: f64, step: f64) -> Result<(), CosimError> {
-        let result = self.components[c].do_step(time, step);
+        let result = self.units[c].component.do_step(time, step);
         self.check(c, time, result)
     }
 
@@ -768,14 +789,16 @@ impl Run {
         step: f64,
         outputs: Outputs,
     ) -> Result<(), CosimError> {
-        self.feeds[c].copy(&mut self.inputs[c], &self.outputs);
-        let inputs = self.calls[c].set_inputs.then_some(&self.inputs[c]);
-        let read = if self.wants(c, outputs) {
+        let wanted = self.wants(c, outputs);
+        let unit = &mut self.units[c];
+        unit.feed.copy(&mut unit.inputs, &self.outputs);
+        let inputs = unit.calls.set_inputs.then_some(&unit.inputs);
+        let read = if wanted {
             Some((&mut self.outputs[c], outputs))
         } else {
             None
         };
-        match self.components[c].set_step_get(inputs, time, step, read) {
+        match unit.component.set_step_get(inputs, time, step, read) {
             Ok(()) => Ok(()),
             Err((e, at)) => Err(self.failure(c, at, e)),
         }
@@ -787,9 +810,11 @@ impl Run {
         for k in 0..self.sources.len() {
             let c = self.sources[k];
             let result = if self.wants(c, outputs) {
-                self.components[c].outputs_at(time, &mut self.outputs[c], outputs)
+                self.units[c]
+                    .component
+                    .outputs_at(time, &mut self.outputs[c], outputs)
             } else {
-                self.components[c].set_time(time)
+                self.units[c].component.set_time(time)
             };
             self.check(c, time, result)?;
         }
@@ -879,8 +904,8 @@ impl Run {
                 self.record(next, recording);
             }
         }
-        for c in 0..self.components.len() {
-            let result = self.components[c].terminate();
+        for c in 0..self.units.len() {
+            let result = self.units[c].component.terminate();
             self.check(c, stop, result)?;
         }
         Ok(())
@@ -891,17 +916,17 @@ impl Run {
     /// initialization and read the outputs at `start`.
     fn initialize(&mut self, start: f64, stop: f64) -> Result<(), CosimError> {
         let start_values = std::mem::take(&mut self.start_values);
-        for c in 0..self.components.len() {
+        for c in 0..self.units.len() {
             let (set, get, connected) = (&self.set_lists[c], &self.get_lists[c], self.connected[c]);
-            let result = self.components[c].bind(set, get, connected);
+            let result = self.units[c].component.bind(set, get, connected);
             self.check(c, start, result)?;
             for (r, value) in start_values.iter().filter(|(r, _)| r.component == c) {
-                let result = self.components[c].set_value(r.variable, value);
+                let result = self.units[c].component.set_value(r.variable, value);
                 self.check(c, start, result)?;
             }
-            let result = self.components[c].setup_experiment(start, stop);
+            let result = self.units[c].component.setup_experiment(start, stop);
             self.check(c, start, result)?;
-            let result = self.components[c].enter_initialization_mode();
+            let result = self.units[c].component.enter_initialization_mode();
             self.check(c, start, result)?;
         }
         // Row t_0 is recorded from these values of the sources.
@@ -915,8 +940,8 @@ impl Run {
             self.feed(c, start)?;
             self.read(c, start, Outputs::Connected)?;
         }
-        for c in 0..self.components.len() {
-            let result = self.components[c].exit_initialization_mode();
+        for c in 0..self.units.len() {
+            let result = self.units[c].component.exit_initialization_mode();
             self.check(c, start, result)?;
         }
         for k in 0..self.stepped.len() {
