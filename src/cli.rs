@@ -427,9 +427,31 @@ fn write_car_run(args: &RunArgs, run: &CarRunResults, out: &Path) -> Result<()> 
     let model = backward::compute(&driven, &vehicle.body)?;
     summary.compare_with_backward(run.recording, &driven, &vehicle.body, &model.result)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    run.recording.write_csv(&result_csv)?;
+    // result.csv (22 ms for UDDS at the default interval) is written on a thread of its own
+    // while the summary, the figures, the backward model and the report are made: nothing
+    // else reads it.
+    std::thread::scope(|scope| {
+        let csv = scope.spawn(|| run.recording.write_csv(&result_csv));
+        let rest = write_summary_and_results(args, run, &summary, &vehicle, &model, out);
+        let csv = csv
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("writing {} failed", result_csv.display())));
+        csv.and(rest)
+    })
+}
+
+/// The part of [`write_car_run`] after the run's result.csv: summary.json, the printed
+/// summary, figures, backward model and report.
+fn write_summary_and_results(
+    args: &RunArgs,
+    run: &CarRunResults,
+    summary: &Summary,
+    vehicle: &VehicleData,
+    model: &backward::Backward,
+    out: &Path,
+) -> Result<()> {
     let summary_json = out.join("summary.json");
-    let json = serde_json::to_string_pretty(&summary)?;
+    let json = serde_json::to_string_pretty(summary)?;
     std::fs::write(&summary_json, json + "\n")
         .with_context(|| format!("cannot write {}", summary_json.display()))?;
     if !args.quiet {
@@ -438,12 +460,12 @@ fn write_car_run(args: &RunArgs, run: &CarRunResults, out: &Path) -> Result<()> 
         println!(
             "  {:<w$}{}, {}",
             "wrote",
-            result_csv.display(),
+            out.join("result.csv").display(),
             summary_json.display(),
             w = LABEL_WIDTH
         );
     }
-    let extras = write_run_results(args, run.recording, &vehicle, &model, out)?;
+    let extras = write_run_results(args, run.recording, vehicle, model, out)?;
     if !args.quiet {
         println!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
     }
