@@ -190,7 +190,7 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let message = format!("{e:#}").replace(['\n', '\r'], " ");
-            eprintln!("error: {message}");
+            errln!("error: {message}");
             ExitCode::FAILURE
         }
     }
@@ -212,7 +212,7 @@ fn usage_error(e: clap::Error) -> ExitCode {
         _ => {
             let rendered = e.render().to_string();
             let first = rendered.lines().next().unwrap_or("error: bad arguments");
-            eprintln!("{first} (see `vehsim --help`)");
+            errln!("{first} (see `vehsim --help`)");
             ExitCode::from(2)
         }
     }
@@ -222,17 +222,17 @@ pub fn execute(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run(args) => run(&args),
         Command::Cycles => {
-            print!("{}", cycles_table()?);
+            out!("{}", cycles_table()?);
             Ok(())
         }
         Command::Info { fmu } => {
-            print!("{}", info(&fmu)?);
+            out!("{}", info(&fmu)?);
             Ok(())
         }
         Command::Energy(args) => energy(&args),
         Command::Compare(args) => compare_runs(&args),
         Command::Report { dir } => {
-            println!("wrote {}", report::write_run_report(&dir)?.display());
+            outln!("wrote {}", report::write_run_report(&dir)?.display());
             Ok(())
         }
         Command::Cycle(args) => crate::cycle_build::command::execute(&args),
@@ -280,20 +280,20 @@ pub fn run(args: &RunArgs) -> Result<()> {
             .map(|d| compare::Run::load(d))
             .collect::<Result<Vec<_>>>()?;
         if !args.quiet {
-            println!("vehsim compare");
-            print!("{}", compare::table(&runs));
+            outln!("vehsim compare");
+            out!("{}", compare::table(&runs));
         }
         return Ok(());
     }
     let comparison = compare::compare(&dirs, &compare_dir)?;
     for note in &comparison.notes {
-        eprintln!("warning: not in the figure: {note}");
+        errln!("warning: not in the figure: {note}");
     }
     if !args.quiet {
-        println!("vehsim compare");
-        print!("{}", comparison.table);
+        outln!("vehsim compare");
+        out!("{}", comparison.table);
         if let Some(figure) = &comparison.figure {
-            println!("wrote {}, {}", figure.svg.display(), figure.png.display());
+            outln!("wrote {}, {}", figure.svg.display(), figure.png.display());
         }
     }
     Ok(())
@@ -455,9 +455,9 @@ fn write_summary_and_results(
     std::fs::write(&summary_json, json + "\n")
         .with_context(|| format!("cannot write {}", summary_json.display()))?;
     if !args.quiet {
-        println!("vehsim run: {}", summary.cycle);
-        print!("{}", summary.table());
-        println!(
+        outln!("vehsim run: {}", summary.cycle);
+        out!("{}", summary.table());
+        outln!(
             "  {:<w$}{}, {}",
             "wrote",
             out.join("result.csv").display(),
@@ -467,7 +467,7 @@ fn write_summary_and_results(
     }
     let extras = write_run_results(args, run.recording, vehicle, model, out)?;
     if !args.quiet {
-        println!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
+        outln!("  {:<w$}{}", "", extras.join(", "), w = LABEL_WIDTH);
     }
     Ok(())
 }
@@ -497,7 +497,7 @@ fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
     let result_csv = out.join("result.csv");
     recording.write_csv(&result_csv)?;
     if !args.quiet {
-        println!(
+        outln!(
             "vehsim run: {} ({} steps of {} s in {wall_time_s:.3} s)",
             file.display(),
             experiment.steps(),
@@ -508,9 +508,9 @@ fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
             last("powertrain.engine.fuelMass"),
             last("powertrain.vehicle.distance"),
         ) {
-            println!("  fuel {fuel:.3} g over {:.4} km", distance / 1000.0);
+            outln!("  fuel {fuel:.3} g over {:.4} km", distance / 1000.0);
         }
-        println!("  wrote {}", result_csv.display());
+        outln!("  wrote {}", result_csv.display());
     }
     Ok(())
 }
@@ -524,7 +524,7 @@ fn export_ssp(args: &ExportSspArgs) -> Result<()> {
         .map(|p| car::parse_assignment(p))
         .collect::<Result<Vec<_>>>()?;
     crate::ssp::export_car(&args.out, &cycle, args.step, &parameters)?;
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }
 
@@ -577,7 +577,7 @@ fn run_system(args: &RunArgs, file: &Path) -> Result<()> {
     let result_csv = out.join("result.csv");
     recording.write_csv(&result_csv)?;
     if !args.quiet {
-        println!(
+        outln!(
             "vehsim run: {} ({} steps of {} s in {wall_time_s:.3} s); wrote {}",
             file.display(),
             loaded.experiment.steps(),
@@ -601,9 +601,10 @@ fn write_run_results(
     if !args.no_plots {
         let figures = plots::write_run_plots(recording, vehicle, out)?;
         for skipped in &figures.skipped {
-            eprintln!(
+            errln!(
                 "warning: figure {} not drawn: {}",
-                skipped.name, skipped.reason
+                skipped.name,
+                skipped.reason
             );
         }
         written.extend(figures.written.iter().map(|f| f.name.clone() + ".svg/.png"));
@@ -643,7 +644,7 @@ pub fn energy(args: &EnergyArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join(&cycle.name));
     let files = backward::write_outputs(&model, &out, true)?;
-    println!("{}", model.result);
+    outln!("{}", model.result);
     let mut written = vec![
         files.json.display().to_string(),
         files.csv.display().to_string(),
@@ -652,19 +653,19 @@ pub fn energy(args: &EnergyArgs) -> Result<()> {
         written.push(figure.svg.display().to_string());
         written.push(figure.png.display().to_string());
     }
-    println!("  wrote {}", written.join(", "));
+    outln!("  wrote {}", written.join(", "));
     Ok(())
 }
 
 /// `vehsim compare`.
 pub fn compare_runs(args: &CompareArgs) -> Result<()> {
     let comparison = compare::compare(&args.dirs, &args.out)?;
-    print!("{}", comparison.table);
+    out!("{}", comparison.table);
     for note in &comparison.notes {
-        eprintln!("warning: not in the figure: {note}");
+        errln!("warning: not in the figure: {note}");
     }
     if let Some(figure) = &comparison.figure {
-        println!("wrote {}, {}", figure.svg.display(), figure.png.display());
+        outln!("wrote {}, {}", figure.svg.display(), figure.png.display());
     }
     Ok(())
 }

@@ -1,6 +1,9 @@
 //! vehsim: a co-simulation master for FMI 2.0 co-simulation FMUs, and the tools around the car
 //! it runs (drive cycles, fuel-economy analysis, plots).
 
+#[macro_use]
+mod console;
+
 pub mod analysis;
 pub mod backward;
 pub mod cli;

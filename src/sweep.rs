@@ -543,7 +543,7 @@ pub fn execute(args: &SweepArgs) -> Result<()> {
         }
     };
     if !args.quiet {
-        println!(
+        outln!(
             "vehsim sweep: {} runs on {} threads in {:.2} s ({:.1} runs/s); wrote {}",
             outcomes.len(),
             threads.min(outcomes.len()),

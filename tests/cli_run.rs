@@ -406,3 +406,27 @@ fn a_vehicle_file_reaches_both_fmus() {
     let (heavier, _) = fuel(Some(&heavy), "heavy");
     assert!(heavier > built_in * 1.03, "{built_in} g → {heavier} g");
 }
+
+/// `vehsim run ... | head` closes the pipe after a few lines: the rest of the report is
+/// dropped, no panic, and the results and figures are still written.
+#[test]
+fn a_closed_output_pipe_drops_the_report_not_the_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("piped");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vehsim"))
+        .args(["run", "--cycle", "us06", "--out", out_dir.to_str().unwrap()])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("vehsim starts");
+    // The reader goes away before anything is printed.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    for file in ["result.csv", "summary.json", "report.html"] {
+        assert!(out_dir.join(file).is_file(), "{file} written");
+    }
+}

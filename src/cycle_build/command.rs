@@ -97,8 +97,8 @@ pub fn build_cycle(args: &BuildArgs) -> Result<BuildFiles> {
     let built = build(&source, &settings, &name)?;
     let files = output::write_outputs(&source, &settings, &built, &args.out, !args.no_plots)?;
     if !args.quiet {
-        println!("vehsim cycle build: {}", name);
-        print!("{}", output::table(&source, &settings, &built));
+        outln!("vehsim cycle build: {}", name);
+        out!("{}", output::table(&source, &settings, &built));
         let mut written = vec![
             files.cycle_csv.display().to_string(),
             files.statistics_json.display().to_string(),
@@ -107,12 +107,15 @@ pub fn build_cycle(args: &BuildArgs) -> Result<BuildFiles> {
             written.push(figure.svg.display().to_string());
             written.push(figure.png.display().to_string());
         }
-        println!("\nwrote {}", written.join(", "));
+        outln!("\nwrote {}", written.join(", "));
     }
     for unmet in built.unmet_constraints() {
-        eprintln!(
+        errln!(
             "warning: constraint not met: {} {} {} (achieved {:.3})",
-            unmet.name, unmet.target, unmet.unit, unmet.achieved
+            unmet.name,
+            unmet.target,
+            unmet.unit,
+            unmet.achieved
         );
     }
     Ok(files)
