@@ -15,7 +15,8 @@
 //!   scaling.
 //!
 //! Options: `--repeat N` (runs per timing, the fastest is kept; default 3), `--no-fmpy`,
-//! `--throughput-runs N` (runs per worker count; default 4).
+//! `--throughput-runs N` (runs per worker in each throughput measurement; default 8; the
+//! fastest of `--repeat` measurements is kept).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -38,6 +39,8 @@ const DRIVER_DESCRIPTION: &str = include_str!(concat!(
 ));
 const REPO_ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
+const USAGE: &str = "usage: vehsim-bench [--repeat N] [--throughput-runs N] [--no-fmpy]";
+
 struct Options {
     repeat: usize,
     fmpy: bool,
@@ -48,7 +51,7 @@ fn options() -> Result<Options> {
     let mut options = Options {
         repeat: 3,
         fmpy: true,
-        throughput_runs: 4,
+        throughput_runs: 8,
     };
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
@@ -66,9 +69,11 @@ fn options() -> Result<Options> {
             "--throughput-runs" => options.throughput_runs = count("--throughput-runs")?,
             "--no-fmpy" => options.fmpy = false,
             "--bench" => {} // passed by `cargo bench`
-            other => bail!(
-                "unknown argument `{other}` (options: --repeat N, --throughput-runs N, --no-fmpy)"
-            ),
+            "--help" | "-h" => {
+                println!("{USAGE}");
+                std::process::exit(0);
+            }
+            other => bail!("unknown argument `{other}` ({USAGE})"),
         }
     }
     Ok(options)
@@ -453,15 +458,25 @@ fn main() -> Result<()> {
     }
 
     println!(
-        "\nthroughput, UDDS, summary columns only, {} runs per worker (as vehsim sweep runs: \
-         one FMU instance set per worker, reset between runs; beside it new instances per run)",
-        options.throughput_runs
+        "\nthroughput, UDDS, summary columns only, {} runs per worker, the best of {} \
+         measurements (as vehsim sweep runs: one FMU instance set per worker, reset between runs; \
+         beside it new instances per run)",
+        options.throughput_runs, options.repeat
     );
     let runs = options.throughput_runs;
-    let one = throughput(&fmus, &udds, 1, runs, sweep::Instancing::PerWorker)?;
-    let one_fresh = throughput(&fmus, &udds, 1, runs, sweep::Instancing::PerRun)?;
-    let two = throughput(&fmus, &udds, 2, runs, sweep::Instancing::PerWorker)?;
-    let two_fresh = throughput(&fmus, &udds, 2, runs, sweep::Instancing::PerRun)?;
+    // The best of `repeat` measurements, as for the single runs: a short measurement on a
+    // shared machine is easily slowed by other work.
+    let best = |threads: usize, instancing: sweep::Instancing| -> Result<f64> {
+        let mut best = 0.0_f64;
+        for _ in 0..options.repeat {
+            best = best.max(throughput(&fmus, &udds, threads, runs, instancing)?);
+        }
+        Ok(best)
+    };
+    let one = best(1, sweep::Instancing::PerWorker)?;
+    let one_fresh = best(1, sweep::Instancing::PerRun)?;
+    let two = best(2, sweep::Instancing::PerWorker)?;
+    let two_fresh = best(2, sweep::Instancing::PerRun)?;
     println!("  1 worker  {one:>7.2} runs/s ({one_fresh:.2} with new instances per run)");
     println!(
         "  2 workers {two:>7.2} runs/s ({two_fresh:.2} with new instances per run): scaling \
