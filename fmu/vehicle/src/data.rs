@@ -409,10 +409,14 @@ fn all(
     values: &[f64],
     check: fn(&str, f64) -> Result<(), DataError>,
 ) -> Result<(), DataError> {
-    values
-        .iter()
-        .enumerate()
-        .try_for_each(|(i, &v)| check(&format!("{field}[{i}]"), v))
+    for (i, &v) in values.iter().enumerate() {
+        // The element's name is written out only for the error: this runs at every
+        // initialization, over every figure of the maps.
+        if check(field, v).is_err() {
+            return check(&format!("{field}[{i}]"), v);
+        }
+    }
+    Ok(())
 }
 
 impl BodyData {
@@ -696,7 +700,7 @@ mod tests {
         );
         let mut car = VehicleData::reference();
         car.engine.fuel_rate_g_per_s[2][5] = 1.0e300;
-        assert!(invalid_message(&car).contains("engine.fuel_rate_g_per_s"));
+        assert!(invalid_message(&car).contains("engine.fuel_rate_g_per_s[2][5]"));
         let mut car = VehicleData::reference();
         car.engine.map_speed_rpm[11] = 1.0e12;
         assert!(invalid_message(&car).contains("engine.map_speed_rpm[11]"));
