@@ -281,18 +281,10 @@ pub fn table_csv(variations: &[Variation], outcomes: &[Outcome]) -> String {
                 out.push_str(value);
             }
         }
-        let _ = writeln!(
-            out,
-            ",{},{},{},{},{},{},{},{}",
-            o.distance_km,
-            o.fuel_mass_g,
-            o.fuel_economy_km_per_l,
-            o.fuel_consumption_l_per_100km,
-            o.fuel_economy_mpg,
-            o.rms_error_kmh,
-            o.epa_violation_s,
-            o.wall_time_s
-        );
+        for value in outcome_values(o) {
+            let _ = write!(out, ",{value}");
+        }
+        out.push('\n');
     }
     out
 }
