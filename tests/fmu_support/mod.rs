@@ -255,13 +255,7 @@ impl RawFmu {
     }
 }
 
-/// A message the FMU logged.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Entry {
-    pub status: fmi2Status,
-    pub category: String,
-    pub message: String,
-}
+pub use fmi2::testing::{Entry, recording_logger};
 
 /// An instance; Drop calls fmi2FreeInstance.
 pub struct RawInstance<'a> {
@@ -469,66 +463,6 @@ unsafe extern "C" fn allocate(count: usize, size: usize) -> *mut c_void {
 
 unsafe extern "C" fn release(pointer: *mut c_void) {
     unsafe { free(pointer) }
-}
-
-/// The logger passed to the FMUs. Rust cannot define a C-variadic function on stable, so it is
-/// declared with the arguments the export layer passes (the format `"%s"` and one string) and
-/// cast to the variadic type. On x86_64 System V and AArch64 Linux a variadic call with these
-/// pointer arguments uses the same registers as this definition, so the call is ABI-compatible
-/// there (the C-variadic path itself is covered by the importer's C logger shim).
-unsafe extern "C" fn record(
-    environment: fmi2ComponentEnvironment,
-    _instance_name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    message: *const c_char,
-) {
-    let text = |p: *const c_char| {
-        if p.is_null() {
-            "(null)".to_owned()
-        } else {
-            unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-        }
-    };
-    let format = text(format);
-    // Anything but "%s" would make the second pointer meaningless: keep the format instead.
-    let message = if format == "%s" {
-        text(message)
-    } else {
-        format!("(format {format})")
-    };
-    let log = unsafe { &*environment.cast::<Mutex<Vec<Entry>>>() };
-    log.lock().unwrap().push(Entry {
-        status,
-        category: text(category),
-        message,
-    });
-}
-
-pub fn recording_logger() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        *const c_char,
-    );
-    // SAFETY: see `record`.
-    Some(unsafe {
-        std::mem::transmute::<
-            Fixed,
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                ...
-            ),
-        >(record)
-    })
 }
 
 /// The fmi2 functions that take an instance (all but GetTypesPlatform, GetVersion, Instantiate

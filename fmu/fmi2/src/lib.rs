@@ -85,6 +85,7 @@ pub mod logging;
 pub mod model;
 pub mod state;
 pub mod sys;
+pub mod testing;
 pub mod uri;
 pub mod variables;
 

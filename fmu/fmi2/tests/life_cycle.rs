@@ -871,4 +871,11 @@ fn two_instances_share_nothing() {
     assert!(a.entries().iter().all(|e| e.instance == "lag1"));
     assert!(b.entries().iter().all(|e| e.instance == "lag2"));
     assert!(!a.logged("unknown value reference"));
+    // The layer always logs through the format "%s" (the logger keeps any other format).
+    assert!(!b.entries().is_empty());
+    assert!(
+        b.entries()
+            .iter()
+            .all(|e| !e.message.starts_with("(format"))
+    );
 }

@@ -321,67 +321,7 @@ impl Model for TestModel {
 
 // --- a recording logger ------------------------------------------------------------------------
 
-#[derive(Clone, Debug, PartialEq)]
-pub struct Entry {
-    pub instance: String,
-    pub status: fmi2Status,
-    pub category: String,
-    pub message: String,
-}
-
-/// The logger the tests pass. Rust cannot define a C-variadic function on stable, so it is
-/// declared with exactly the arguments this layer passes (format `"%s"` and one string) and
-/// cast to the variadic type. On x86_64 System V and AArch64 Linux a variadic call with these
-/// pointer arguments passes them in the same registers as this non-variadic definition (x86_64
-/// also sets `al`, which a non-variadic callee ignores), so the call is ABI-compatible there.
-/// `abi.rs` additionally drives the layer with a real C-variadic logger.
-unsafe extern "C" fn record(
-    environment: fmi2ComponentEnvironment,
-    instance_name: fmi2String,
-    status: fmi2Status,
-    category: fmi2String,
-    format: fmi2String,
-    message: *const c_char,
-) {
-    let text = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    assert_eq!(
-        text(format),
-        "%s",
-        "the layer must always log through \"%s\""
-    );
-    let log = unsafe { &*environment.cast::<Mutex<Vec<Entry>>>() };
-    log.lock().unwrap().push(Entry {
-        instance: text(instance_name),
-        status,
-        category: text(category),
-        message: text(message),
-    });
-}
-
-pub fn recording_logger() -> fmi2CallbackLogger {
-    type Fixed = unsafe extern "C" fn(
-        fmi2ComponentEnvironment,
-        fmi2String,
-        fmi2Status,
-        fmi2String,
-        fmi2String,
-        *const c_char,
-    );
-    // SAFETY: see `record`.
-    Some(unsafe {
-        std::mem::transmute::<
-            Fixed,
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                ...
-            ),
-        >(record as Fixed)
-    })
-}
+pub use fmi2::testing::{Entry, recording_logger};
 
 // --- the harness -------------------------------------------------------------------------------
 
