@@ -155,17 +155,6 @@ impl Component for CycleSource {
         Ok(())
     }
 
-    #[inline]
-    fn outputs_at(
-        &mut self,
-        time: f64,
-        values: &mut Values,
-        outputs: Outputs,
-    ) -> Result<(), ComponentError> {
-        self.time = time;
-        self.get_outputs(values, outputs)
-    }
-
     fn terminate(&mut self) -> Result<(), ComponentError> {
         Ok(())
     }
