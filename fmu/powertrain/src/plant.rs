@@ -43,6 +43,7 @@ use vehicle::body::{Body, RoadConditions};
 use vehicle::data::{DataError, VehicleData};
 use vehicle::differential::Differential;
 use vehicle::engine::Engine;
+use vehicle::gearing::Gearing;
 use vehicle::torque_converter::TorqueConverter;
 use vehicle::transmission::Transmission;
 use vehicle::wheel::Wheel;
@@ -171,12 +172,19 @@ impl Plant {
     pub fn initial_state(&self, vehicle_speed_m_s: f64, gear: usize) -> State {
         let mut x = State::zeros();
         x[state::VEHICLE_SPEED] = vehicle_speed_m_s;
-        let wheel_speed = self.wheel.speed_rad_s(vehicle_speed_m_s);
-        let turbine_speed = self.transmission.gearing(gear).map_or(0.0, |g| {
-            g.input_speed(self.differential.gearing.input_speed(wheel_speed))
-        });
+        let turbine_speed = self
+            .transmission
+            .gearing(gear)
+            .map_or(0.0, |g| self.rolling_turbine_speed(g, vehicle_speed_m_s));
         x[state::ENGINE_SPEED] = turbine_speed.max(self.engine.idle_speed_rad_s());
         x
+    }
+
+    /// The turbine speed in `gearing` with the wheels rolling at `vehicle_speed` (no slip).
+    #[inline]
+    fn rolling_turbine_speed(&self, gearing: Gearing, vehicle_speed: f64) -> f64 {
+        let wheel_speed = self.wheel.speed_rad_s(vehicle_speed);
+        gearing.input_speed(self.differential.gearing.input_speed(wheel_speed))
     }
 
     #[inline(always)]
@@ -465,8 +473,7 @@ impl Plant {
             return None;
         }
         let gearing = self.transmission.gearing(u.gear)?;
-        let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
-        let turbine_speed = gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+        let turbine_speed = self.rolling_turbine_speed(gearing, x[state::VEHICLE_SPEED]);
         if before == Some(u.gear) {
             let holds = turbine_speed >= lockup.engage_speed_rad_s - LOCKUP_RELEASE_BAND_RAD_S;
             return (holds && self.locked_within_grip(x, u)).then_some(u.gear);
@@ -577,9 +584,7 @@ impl Plant {
         let pump_torque = match self.transmission.gearing(u.gear) {
             None => 0.0,
             Some(gearing) => {
-                let wheel_speed = self.wheel.speed_rad_s(vehicle_speed);
-                let turbine_speed =
-                    gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+                let turbine_speed = self.rolling_turbine_speed(gearing, vehicle_speed);
                 self.converter
                     .torques(engine_speed, turbine_speed)
                     .pump_torque_nm
@@ -615,9 +620,7 @@ impl Plant {
         let pump = match self.transmission.gearing(u.gear) {
             None => 0.0,
             Some(gearing) => {
-                let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
-                let turbine_speed =
-                    gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+                let turbine_speed = self.rolling_turbine_speed(gearing, x[state::VEHICLE_SPEED]);
                 self.converter
                     .pump_torque_slope_bound(lo, hi, turbine_speed)?
             }
@@ -688,8 +691,7 @@ impl Plant {
         let Some(gearing) = self.transmission.gearing(u.gear) else {
             return false;
         };
-        let wheel_speed = self.wheel.speed_rad_s(x[state::VEHICLE_SPEED]);
-        let turbine_speed = gearing.input_speed(self.differential.gearing.input_speed(wheel_speed));
+        let turbine_speed = self.rolling_turbine_speed(gearing, x[state::VEHICLE_SPEED]);
         let engine_speed = x[state::ENGINE_SPEED];
         (engine_speed - turbine_speed).abs() <= LOCKUP_TIE_TOLERANCE * engine_speed.abs().max(1.0)
     }
