@@ -502,6 +502,8 @@ pub unsafe extern "C" fn get_fmu_state<M: Model>(
     unsafe {
         call::<M>(c, Function::GetFMUstate, |instance| {
             non_null(state, "FMUstate")?;
+            // A snapshot holds every output: the deferred ones written first.
+            instance.write_deferred_outputs()?;
             put_snapshot(state, instance.snapshot());
             Ok(())
         })

@@ -4,6 +4,7 @@
 
 use std::any::Any;
 use std::ffi::CString;
+use std::ops::Range;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
@@ -125,9 +126,42 @@ pub(crate) struct Instance<M> {
     /// The kind of each variable, by value reference: what a Get checks (kept apart from
     /// `access` so that the table a Get scans is a few cache lines).
     kinds: Box<[Kind]>,
-    /// Value references of the Real outputs and locals: what the model computes, checked to be
-    /// finite after initialization and after every step.
-    computed_reals: Box<[u32]>,
+    /// Value references of the Real outputs and locals, as runs of consecutive references: what
+    /// the model computes, checked to be finite after initialization and after every step.
+    computed_reals: Box<[Range<usize>]>,
+    /// `deferred[vr]`: the variable is one of [`Model::deferred_outputs`].
+    deferred: Box<[bool]>,
+    /// The deferred outputs are those of an earlier time: the last step left them to
+    /// [`Model::write_deferred_outputs`].
+    outputs_pending: bool,
+}
+
+/// Whether every value is finite, without a branch a value (the check runs after every step):
+/// `v * 0` is 0 for a finite `v` and NaN otherwise, summed in four lanes the compiler keeps in
+/// vector registers.
+fn all_finite(values: &[f64]) -> bool {
+    let mut lanes = [0.0_f64; 4];
+    let chunks = values.chunks_exact(4);
+    let mut sum: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    for chunk in chunks {
+        for (lane, v) in lanes.iter_mut().zip(chunk) {
+            *lane += v * 0.0;
+        }
+    }
+    sum += lanes.iter().sum::<f64>();
+    sum == 0.0
+}
+
+/// Consecutive runs of `references` (in order): `[3, 4, 5, 9]` gives `3..6` and `9..10`.
+fn runs(references: impl Iterator<Item = usize>) -> Box<[Range<usize>]> {
+    let mut runs: Vec<Range<usize>> = Vec::new();
+    for reference in references {
+        match runs.last_mut() {
+            Some(run) if run.end == reference => run.end += 1,
+            _ => runs.push(reference..reference + 1),
+        }
+    }
+    runs.into_boxed_slice()
 }
 
 impl<M: Model> Instance<M> {
@@ -153,15 +187,25 @@ impl<M: Model> Instance<M> {
             strings: Vec::new(),
             access: info.variables.iter().map(Access::of).collect(),
             kinds: info.variables.iter().map(|v| v.kind).collect(),
-            computed_reals: info
-                .variables
-                .iter()
-                .filter(|v| {
-                    v.kind == Kind::Real
-                        && matches!(v.causality, Causality::Output | Causality::Local)
-                })
-                .map(|v| v.value_reference)
-                .collect(),
+            computed_reals: runs(
+                info.variables
+                    .iter()
+                    .filter(|v| {
+                        v.kind == Kind::Real
+                            && matches!(v.causality, Causality::Output | Causality::Local)
+                    })
+                    .map(|v| v.value_reference as usize),
+            ),
+            deferred: {
+                let mut deferred = vec![false; info.variables.len()].into_boxed_slice();
+                for &vr in M::deferred_outputs() {
+                    if let Some(slot) = deferred.get_mut(vr as usize) {
+                        *slot = true;
+                    }
+                }
+                deferred
+            },
+            outputs_pending: false,
         };
         instance.store.real[0] = instance.clock.time();
         Ok(instance)
@@ -275,6 +319,7 @@ impl<M: Model> Instance<M> {
         self.stop_time = None;
         self.needs_initialize = true;
         self.last_step_status = fmi2OK;
+        self.outputs_pending = false;
         self.strings.clear();
         self.state = State::Instantiated;
         Ok(())
@@ -288,6 +333,8 @@ impl<M: Model> Instance<M> {
         let result = run_model("initialize", || model.initialize(store, start_time, logger))?;
         self.store.real[0] = start_time;
         result.map_err(|message| Problem::error(format!("initialization failed: {message}")))?;
+        // Initialization writes every output.
+        self.outputs_pending = false;
         if let Some(what) = self.non_finite_output() {
             return Err(Problem::error(format!(
                 "initialization failed: the model computed {what}"
@@ -304,6 +351,42 @@ impl<M: Model> Instance<M> {
     fn refresh_before_get(&mut self) -> Result<(), Problem> {
         if self.state == State::InitializationMode && self.needs_initialize {
             self.initialize()?;
+        }
+        Ok(())
+    }
+
+    /// Before a Get of `vrs`: the deferred outputs written if one of them is asked for.
+    #[inline(always)]
+    fn refresh_outputs(&mut self, vrs: &[u32]) -> Result<(), Problem> {
+        if self.outputs_pending
+            && vrs
+                .iter()
+                .any(|vr| self.deferred.get(*vr as usize).copied().unwrap_or(false))
+        {
+            self.write_deferred_outputs()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the deferred outputs of the last step ([`Model::write_deferred_outputs`]) and
+    /// checks what the model computes, as after a step.
+    #[cold]
+    pub(crate) fn write_deferred_outputs(&mut self) -> Result<(), Problem> {
+        if !self.outputs_pending {
+            return Ok(());
+        }
+        self.outputs_pending = false;
+        let (model, store) = (&mut self.model, &mut self.store);
+        run_model("write_deferred_outputs", || {
+            model.write_deferred_outputs(store)
+        })?;
+        if let Some(what) = self.non_finite_output() {
+            self.last_step_status = fmi2Error;
+            return Err(Problem::error(format!(
+                "the step to {} computed {what}: the inputs or parameters are beyond what the \
+                 model can handle",
+                self.clock.time()
+            )));
         }
         Ok(())
     }
@@ -356,12 +439,14 @@ impl<M: Model> Instance<M> {
     #[inline(always)]
     pub(crate) fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Problem> {
         self.refresh_before_get()?;
+        self.refresh_outputs(vrs)?;
         self.copy_out(Kind::Real, &self.store.real, vrs, values, |v| v)
     }
 
     #[inline(always)]
     pub(crate) fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Problem> {
         self.refresh_before_get()?;
+        self.refresh_outputs(vrs)?;
         self.copy_out(Kind::Integer, &self.store.integer, vrs, values, |v| v)
     }
 
@@ -372,6 +457,7 @@ impl<M: Model> Instance<M> {
         values: &mut [fmi2Boolean],
     ) -> Result<(), Problem> {
         self.refresh_before_get()?;
+        self.refresh_outputs(vrs)?;
         self.copy_out(
             Kind::Boolean,
             &self.store.boolean,
@@ -384,6 +470,7 @@ impl<M: Model> Instance<M> {
     /// The strings of `vrs`, kept in the instance until the next fmi2GetString.
     pub(crate) fn get_string(&mut self, vrs: &[u32]) -> Result<&[CString], Problem> {
         self.refresh_before_get()?;
+        self.refresh_outputs(vrs)?;
         self.strings.clear();
         for vr in vrs {
             let slot = self.readable(*vr, Kind::String)?;
@@ -680,6 +767,7 @@ impl<M: Model> Instance<M> {
                 self.clock.steps += 1;
                 self.store.real[0] = end;
                 self.last_step_status = fmi2OK;
+                self.outputs_pending = !M::deferred_outputs().is_empty();
                 Ok(())
             }
             Err(failure) => {
@@ -712,19 +800,22 @@ impl<M: Model> Instance<M> {
         let all_finite = self
             .computed_reals
             .iter()
-            .all(|vr| real.get(*vr as usize).is_some_and(|v| v.is_finite()));
+            .all(|run| real.get(run.clone()).is_some_and(all_finite));
         if all_finite {
             return None;
         }
-        self.computed_reals.iter().find_map(|&vr| {
-            let value = real.get(vr as usize).copied().unwrap_or(f64::NAN);
-            (!value.is_finite()).then(|| {
-                format!(
-                    "`{}` (value reference {vr}) = {value}",
-                    M::info().variables[vr as usize].name
-                )
+        self.computed_reals
+            .iter()
+            .flat_map(Clone::clone)
+            .find_map(|vr| {
+                let value = real.get(vr).copied().unwrap_or(f64::NAN);
+                (!value.is_finite()).then(|| {
+                    format!(
+                        "`{}` (value reference {vr}) = {value}",
+                        M::info().variables[vr].name
+                    )
+                })
             })
-        })
     }
 
     // --- status ------------------------------------------------------------------------------
@@ -776,6 +867,8 @@ impl<M: Model> Instance<M> {
     pub(crate) fn restore(&mut self, snapshot: &Snapshot<M>) {
         self.model = snapshot.model.clone();
         self.store.clone_from(&snapshot.store);
+        // A snapshot is taken with every output written.
+        self.outputs_pending = false;
         self.state = snapshot.state;
         self.clock = snapshot.clock;
         self.stop_time = snapshot.stop_time;
@@ -1037,5 +1130,32 @@ pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> String {
         text.clone()
     } else {
         "(no message)".to_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{all_finite, runs};
+
+    #[test]
+    fn a_single_non_finite_value_anywhere_is_found() {
+        for length in 0..11 {
+            let values = vec![1e308; length];
+            assert!(all_finite(&values));
+            for at in 0..length {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut with_bad = values.clone();
+                    with_bad[at] = bad;
+                    assert!(!all_finite(&with_bad), "{bad} at {at} of {length}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn references_are_grouped_in_consecutive_runs() {
+        let grouped = runs([3, 4, 5, 9, 11, 12].into_iter());
+        assert_eq!(&*grouped, &[3..6, 9..10, 11..13]);
+        assert!(runs(std::iter::empty()).is_empty());
     }
 }

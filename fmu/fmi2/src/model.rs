@@ -111,8 +111,24 @@ pub trait Model: Clone + Send + Serialize + DeserializeOwned + 'static {
         Ok(())
     }
 
+    /// Outputs whose values `do_step` may leave to [`Model::write_deferred_outputs`], by value
+    /// reference: outputs that cost an evaluation of the model and that an importer often
+    /// does not read at every step. The default: none.
+    fn deferred_outputs() -> &'static [u32] {
+        &[]
+    }
+
+    /// Write the [`Model::deferred_outputs`] at the end of the last step, as they were when it
+    /// ended (the inputs set since do not change them). The layer calls it once after a step,
+    /// before the first Get of one of them and before an FMU state is taken; the values are
+    /// then checked as the other outputs are after a step.
+    fn write_deferred_outputs(&mut self, store: &mut Store) {
+        let _ = store;
+    }
+
     /// Advance from `time` to `time + step` with the inputs in `store` held over the step, and
-    /// write the outputs at `time + step`.
+    /// write the outputs at `time + step` (the deferred ones may be left to
+    /// [`Model::write_deferred_outputs`]).
     fn do_step(
         &mut self,
         store: &mut Store,

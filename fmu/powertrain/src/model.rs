@@ -37,7 +37,28 @@ struct Running {
     /// substeps (0: none yet): the count is worked out again only for a new step size.
     #[serde(skip, default)]
     step_within_limit_s: f64,
+    /// The inputs the last step was made with, for the deferred outputs (an FMU state is taken
+    /// with them written, so a restored one needs none).
+    #[serde(skip, default)]
+    step_inputs: Option<Inputs>,
 }
+
+/// The outputs a step leaves to be written when read (see `fmi2::Model::deferred_outputs`):
+/// those of an evaluation of the plant's equations at the step's end, which a master that
+/// reads the speeds and the fuel at every step and the rest at its recording interval needs
+/// only then.
+const DEFERRED_OUTPUTS: [u32; 10] = [
+    vr::VEHICLE_ACCELERATION,
+    vr::ENGINE_TORQUE,
+    vr::ENGINE_POWER,
+    vr::ENGINE_FUEL_RATE,
+    vr::TRANSMISSION_INPUT_SPEED,
+    vr::TRANSMISSION_OUTPUT_SPEED,
+    vr::CONVERTER_SPEED_RATIO,
+    vr::CONVERTER_TURBINE_TORQUE,
+    vr::WHEEL_SPEED,
+    vr::WHEEL_TRACTIVE_FORCE,
+];
 
 /// The Real inputs, in the order they are checked and reported.
 const REAL_INPUTS: [(u32, &str); 4] = [
@@ -115,7 +136,19 @@ impl Running {
         })
     }
 
-    fn write_outputs(&self, store: &mut Store, u: &Inputs) {
+    /// Every output at the end of a step (or at initialization) made with inputs `u`.
+    fn write_outputs(&mut self, store: &mut Store, u: &Inputs) {
+        self.write_state_outputs(store);
+        self.step_inputs = Some(*u);
+        self.write_signal_outputs(store);
+    }
+
+    /// The outputs that take an evaluation of the plant's equations at the state: the
+    /// [`DEFERRED_OUTPUTS`], at the state the last step ended in with its inputs.
+    fn write_signal_outputs(&self, store: &mut Store) {
+        let Some(u) = &self.step_inputs else {
+            return;
+        };
         let x = &self.state;
         let engaged = Inputs {
             gear: self.gearbox.gear,
@@ -124,19 +157,14 @@ impl Running {
         };
         let (_, s) = self.plant.rates(x, &engaged, self.lockup);
         let engine_speed = x[state::ENGINE_SPEED];
-        let speed = x[state::VEHICLE_SPEED];
         // One slot per variable (`Store::fits`): with the length known, the constant indices
         // below need no bounds checks.
         let real = &mut store.real[..vr::COUNT];
         let mut set = |value_reference: u32, value: f64| real[value_reference as usize] = value;
-        set(vr::VEHICLE_SPEED, speed);
         set(vr::VEHICLE_ACCELERATION, s.acceleration_m_s2);
-        set(vr::VEHICLE_DISTANCE, x[state::DISTANCE]);
-        set(vr::ENGINE_SPEED, engine_speed);
         set(vr::ENGINE_TORQUE, s.engine_torque_nm);
         set(vr::ENGINE_POWER, s.engine_torque_nm * engine_speed);
         set(vr::ENGINE_FUEL_RATE, s.fuel_rate_g_per_s);
-        set(vr::ENGINE_FUEL_MASS, x[state::FUEL_MASS]);
         set(vr::TRANSMISSION_INPUT_SPEED, s.turbine_speed_rad_s);
         set(
             vr::TRANSMISSION_OUTPUT_SPEED,
@@ -146,6 +174,21 @@ impl Running {
         set(vr::CONVERTER_TURBINE_TORQUE, s.turbine_torque_nm);
         set(vr::WHEEL_SPEED, s.wheel_speed_rad_s);
         set(vr::WHEEL_TRACTIVE_FORCE, s.tractive_force_n);
+    }
+
+    /// The outputs that are the state or simple functions of it.
+    fn write_state_outputs(&self, store: &mut Store) {
+        let x = &self.state;
+        let engine_speed = x[state::ENGINE_SPEED];
+        let speed = x[state::VEHICLE_SPEED];
+        // One slot per variable (`Store::fits`): with the length known, the constant indices
+        // below need no bounds checks.
+        let real = &mut store.real[..vr::COUNT];
+        let mut set = |value_reference: u32, value: f64| real[value_reference as usize] = value;
+        set(vr::VEHICLE_SPEED, speed);
+        set(vr::VEHICLE_DISTANCE, x[state::DISTANCE]);
+        set(vr::ENGINE_SPEED, engine_speed);
+        set(vr::ENGINE_FUEL_MASS, x[state::FUEL_MASS]);
         set(
             vr::ENERGY_FUEL,
             x[state::FUEL_MASS] * self.plant.engine.fuel_lhv_j_per_g(),
@@ -233,6 +276,7 @@ impl fmi2::Model for Powertrain {
             road_inputs: (0.0, 0.0),
             road: None,
             step_within_limit_s: 0.0,
+            step_inputs: None,
         };
         let inputs = running.inputs(store)?;
         running.state = running
@@ -305,8 +349,19 @@ impl fmi2::Model for Powertrain {
             running.settings.solver_step_s,
             running.settings.solver_method,
         );
-        running.write_outputs(store, &inputs);
+        running.write_state_outputs(store);
+        running.step_inputs = Some(inputs);
         Ok(())
+    }
+
+    fn deferred_outputs() -> &'static [u32] {
+        &DEFERRED_OUTPUTS
+    }
+
+    fn write_deferred_outputs(&mut self, store: &mut Store) {
+        if let Some(running) = &self.running {
+            running.write_signal_outputs(store);
+        }
     }
 }
 
