@@ -47,7 +47,7 @@ pub use crate::car::DEFAULT_STEP_S;
 pub use crate::cycles::CycleStatistics;
 pub use crate::results::analysis::Summary;
 pub use crate::results::recording::Recording;
-pub use crate::sweep::{OUTCOME_COLUMNS, Outcome};
+pub use crate::sweep::{OUTCOME_COLUMNS, Outcome, SWEEP_STEP_S};
 
 /// What went wrong, by stage; the message is the line `vehsim` prints after `error: `.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

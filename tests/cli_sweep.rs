@@ -44,11 +44,17 @@ fn field<'a>(row: &'a [(String, String)], name: &str) -> &'a str {
 }
 
 /// The summary of a single `vehsim run` of `cycle` with `params`.
+/// `vehsim run` at the fast setting, a sweep's default: a 0.1 s step, one solver step per
+/// communication step.
 fn single_run(cycle: &str, params: &[&str], out: &Path) -> serde_json::Value {
     let mut args = vec![
         "run",
         "--cycle",
         cycle,
+        "--step",
+        "0.1",
+        "--param",
+        "powertrain.solver.step=0.1",
         "--no-plots",
         "-q",
         "--out",

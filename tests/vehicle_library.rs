@@ -227,6 +227,9 @@ fn a_sweep_of_a_library_car_counts_its_economy_as_vehsim_run_does() {
         list.to_str().unwrap(),
         "--cycle",
         "hwfet",
+        // `vehsim run`'s step (a sweep's default is the fast setting).
+        "--step",
+        "0.01",
         "--out",
         out_dir.to_str().unwrap(),
     ];

@@ -168,7 +168,7 @@ fn load_cycles(points: &[Point]) -> Result<(Vec<Cycle>, Vec<usize>), Error> {
 /// Check the point (cycle, [(name, value)]) against the FMUs without running it: raises the
 /// error `vehsim sweep` refuses a sweep with when its first variation has it.
 #[pyfunction]
-#[pyo3(signature = (cycle, parameters, step=api::DEFAULT_STEP_S))]
+#[pyo3(signature = (cycle, parameters, step=api::SWEEP_STEP_S))]
 fn check_point(
     py: Python<'_>,
     cycle: String,
@@ -189,7 +189,7 @@ fn check_point(
 /// car; per point its row, in order. With `check`, the first point is checked against the FMUs
 /// first and a bad name or value raises (as `vehsim sweep` refuses it before any run).
 #[pyfunction]
-#[pyo3(signature = (points, step=api::DEFAULT_STEP_S, threads=1, check=true))]
+#[pyo3(signature = (points, step=api::SWEEP_STEP_S, threads=1, check=true))]
 fn sweep_rows(
     py: Python<'_>,
     points: Vec<(String, Vec<(String, String)>)>,
@@ -253,6 +253,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_point, m)?)?;
     m.add("OUTCOME_COLUMNS", api::OUTCOME_COLUMNS.to_vec())?;
     m.add("DEFAULT_STEP_S", api::DEFAULT_STEP_S)?;
+    m.add("SWEEP_STEP_S", api::SWEEP_STEP_S)?;
     let py = m.py();
     m.add("VehsimError", py.get_type::<VehsimError>())?;
     m.add("CycleError", py.get_type::<CycleError>())?;

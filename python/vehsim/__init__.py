@@ -46,6 +46,9 @@ OUTCOME_COLUMNS: list[str] = list(_native.OUTCOME_COLUMNS)
 #: The last two columns of a sweep's row: `ok` or `failed`, and why it failed.
 STATUS_COLUMNS: list[str] = ["status", "error"]
 DEFAULT_STEP_S: float = _native.DEFAULT_STEP_S
+#: The communication step of a sweep unless another is given, s: the fast setting (one solver
+#: step per communication step), as `vehsim sweep`'s default.
+SWEEP_STEP_S: float = _native.SWEEP_STEP_S
 
 
 def _text(value: Any) -> str:
@@ -216,7 +219,7 @@ def sweep(
     grid: Mapping[str, Iterable[Any]] | None = None,
     points: pd.DataFrame | None = None,
     cycles: Sequence[str | os.PathLike] | None = None,
-    step: float = DEFAULT_STEP_S,
+    step: float = SWEEP_STEP_S,
     client: Any = None,
     chunk_size: int | None = None,
     jobs: int | None = None,
@@ -230,6 +233,8 @@ def sweep(
     points: a DataFrame of `component.variable` columns, one point per row, and optionally a
         `cycle` column (else each row runs over each of `cycles`).
     cycles: bundled names or CSV files [default: udds].
+    step: the communication step, s [default: SWEEP_STEP_S, 0.1, the fast setting, as `vehsim
+        sweep`; DEFAULT_STEP_S, 0.01, gives `vehsim.run`'s converged figures].
     client: a `dask.distributed.Client`: the points are run on its workers in chunks of
         `chunk_size` points (each worker process keeps its FMU instances, reset between runs);
         rows are gathered as chunks finish, a chunk of a worker that dies is run again

@@ -198,6 +198,10 @@ pub struct CarSetup {
     pub vehicle_file: Option<PathBuf>,
     /// `(component.variable, value)` pairs, values parsed by the variable's type.
     pub parameters: Vec<(String, String)>,
+    /// Take the plant's solver step from the communication step where it is longer than the
+    /// default ([`coarse_step_parameters`], the fast setting at [`FAST_STEP_S`]): applied
+    /// before `parameters`, when the plant has that parameter and `parameters` do not set it.
+    pub coarse_solver: bool,
     /// Variables to record besides [`SUMMARY_VARIABLES`]; by default
     /// [`CarFmus::default_record`].
     pub record: Option<Vec<String>>,
@@ -253,6 +257,7 @@ impl CarSetup {
             output_interval_s: None,
             vehicle_file: None,
             parameters: Vec::new(),
+            coarse_solver: false,
             record: None,
             fmu_logging: false,
         }
@@ -376,6 +381,15 @@ fn build_with(fmus: &CarFmus, setup: &CarSetup, instances: Option<&Instances>) -
         };
         for component in ["powertrain", "driver"] {
             system.set_text(&format!("{component}.vehicle.file"), &text)?;
+        }
+    }
+    if setup.coarse_solver {
+        for (name, value) in coarse_step_parameters(setup.step_s) {
+            // A plant of another maker may have no such parameter: it keeps its own solver.
+            let set_by_setup = setup.parameters.iter().any(|(set, _)| *set == name);
+            if !set_by_setup && system.resolve(&name).is_ok() {
+                system.set_text(&name, &value)?;
+            }
         }
     }
     for (name, value) in &setup.parameters {

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use crate::car::{self, CarFmus, CarSetup, DEFAULT_STEP_S, FmuSource, Instances};
+use crate::car::{self, CarFmus, CarSetup, FmuSource, Instances};
 use crate::cosim::Type;
 use crate::cosim::fmu::variable_of;
 use crate::cycles::Cycle;
@@ -147,6 +147,11 @@ pub fn list(path: &Path, cycles: &[String]) -> Result<Vec<Variation>> {
     Ok(variations)
 }
 
+/// The communication step of a sweep unless another is asked for, s: the fast setting
+/// ([`car::FAST_STEP_S`]), which meets the accuracy figures of BENCHMARKS.md on the reference
+/// car at a seventh of the default step's cost.
+pub const SWEEP_STEP_S: f64 = car::FAST_STEP_S;
+
 /// The headline of one run's summary.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
@@ -161,11 +166,14 @@ pub struct Outcome {
 }
 
 /// The setup of a variation: the summary's variables recorded at the default output interval
-/// (the trace statistics use the same rows as `vehsim run`'s), nothing else.
+/// (the trace statistics use the same rows as `vehsim run`'s), nothing else; at a step longer
+/// than the default, one solver step per communication step ([`CarSetup::coarse_solver`], the
+/// fast setting at [`SWEEP_STEP_S`]) unless the variation sets the solver's step itself.
 pub fn setup(variation: &Variation, cycle: Cycle, step_s: f64) -> CarSetup {
     let mut setup = CarSetup::new(cycle);
     setup.step_s = step_s;
     setup.parameters = variation.parameters.clone();
+    setup.coarse_solver = true;
     setup.record = Some(Vec::new());
     setup
 }
@@ -853,8 +861,11 @@ pub struct SweepArgs {
     /// of a list with a `cycle` column run over theirs).
     #[arg(long, value_name = "NAME|PATH[,...]", default_value = "udds")]
     pub cycle: String,
-    /// Communication step, s.
-    #[arg(long, value_name = "S", default_value_t = DEFAULT_STEP_S)]
+    /// Communication step, s [default: 0.1, the fast setting: one solver step per
+    /// communication step, the fuel within 0.5 % of the converged figure on the reference car's
+    /// cycles; 0.01 gives `vehsim run`'s converged figures]. Above 0.01 s the plant takes one
+    /// solver step per communication step unless `powertrain.solver.step` is varied.
+    #[arg(long, value_name = "S", default_value_t = SWEEP_STEP_S, hide_default_value = true)]
     pub step: f64,
     /// Worker threads [default: one per core].
     #[arg(long, value_name = "N")]

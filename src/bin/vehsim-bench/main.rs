@@ -261,7 +261,7 @@ const REFERENCE_STEP_S: f64 = 0.00125;
 fn coarse_setup(cycle: &Cycle, step_s: f64) -> CarSetup {
     let variation = sweep::Variation {
         cycle: cycle.name.clone(),
-        parameters: car::coarse_step_parameters(step_s),
+        parameters: Vec::new(),
     };
     sweep::setup(&variation, cycle.clone(), step_s)
 }
