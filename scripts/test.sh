@@ -192,6 +192,15 @@ check cargo-test cargo test --workspace --release
 # against the others as packaged (cargo's temporary local registry): the packaged vehsim builds
 # the FMUs it embeds from the packaged FMU crates' sources. For linux64 only: the other
 # platforms' libraries are the same sources, built and tested above.
+# Cargo takes a registry crate's version for immutable, also in its temporary local registry:
+# it reuses the source it unpacked (in a folder named `-<hash>`) and what it built from it, so
+# an earlier run's crates would be verified instead of today's. Both are removed first.
+workspace_crates=(fmi2 vehicle powertrain driver cycle vehsim)
+for crate in "${workspace_crates[@]}"; do
+    rm -rf "${CARGO_HOME:-$HOME/.cargo}"/registry/src/-*/"$crate"-0.1.0 \
+        target/debug/.fingerprint/"$crate"-* target/debug/build/"$crate"-* \
+        target/debug/deps/lib"$crate"-* target/debug/deps/"$crate"-*
+done
 check package env VEHSIM_FMU_PLATFORMS=linux64 \
     cargo package --workspace --exclude vehsim-python --allow-dirty --quiet
 check pytest pytest_fmpy

@@ -86,6 +86,9 @@ impl Sim {
     pub fn try_step(&mut self) -> Result<(), Failure> {
         self.model
             .do_step(&mut self.store, self.time, self.step, &Quiet)?;
+        // Every output read after every step, as the FMI layer writes the deferred ones
+        // before a Get.
+        self.model.write_deferred_outputs(&mut self.store);
         self.time += self.step;
         Ok(())
     }
