@@ -247,6 +247,49 @@ pub const SHIFTING_SUBSTEP_MAX_S: f64 = 0.025;
 /// what a 0.1 s step resolves.
 pub const COARSE_SLIP_TOLERANCE: f64 = 1e-9;
 
+/// The most iterations of [`illinois`] before the bisection takes over.
+const MAX_ILLINOIS_ITERATIONS: usize = 40;
+
+/// The root of `f` in `[low, high]`, where `f(low) > 0 >= f(high)` and `f` falls monotonically,
+/// to within `width` (the middle of a bracket narrower than it): the Illinois method (regula
+/// falsi that halves the weight of an end kept twice in a row, so both ends close in),
+/// superlinear on the converter's smooth stretches where bisection gains a bit an evaluation.
+/// `None` when the ends do not bracket a root or the bracket has not closed (the caller
+/// bisects).
+fn illinois(f: impl Fn(f64) -> f64, low: f64, high: f64, width: f64) -> Option<f64> {
+    let (mut a, mut b) = (low, high);
+    let (mut fa, mut fb) = (f(a), f(b));
+    if !(fa > 0.0 && fb <= 0.0) {
+        return None;
+    }
+    // Which end the last point replaced: -1 `a`, +1 `b`, 0 none yet.
+    let mut replaced = 0;
+    for _ in 0..MAX_ILLINOIS_ITERATIONS {
+        if b - a < width {
+            return Some(0.5 * (a + b));
+        }
+        let x = b - fb * (b - a) / (fb - fa);
+        if !(x > a && x < b) {
+            return None;
+        }
+        let fx = f(x);
+        if fx > 0.0 {
+            (a, fa) = (x, fx);
+            if replaced == -1 {
+                fb *= 0.5;
+            }
+            replaced = -1;
+        } else {
+            (b, fb) = (x, fx);
+            if replaced == 1 {
+                fa *= 0.5;
+            }
+            replaced = 1;
+        }
+    }
+    None
+}
+
 /// `gamma` of the Rosenbrock step: `1 + 1/sqrt(2)`, the L-stable one of the second-order pair.
 const ROSENBROCK_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 
@@ -410,6 +453,21 @@ impl Plant {
         let engine = self
             .engine
             .operate(engine_speed, u.engine_torque_command_nm);
+        self.rates_open(engine_speed, speed, u, motion, &engine)
+    }
+
+    /// [`Plant::rates_moving`] with the lock-up clutch open, out of a shift, for the engine's
+    /// output at `engine_speed` (which does not depend on the vehicle speed: the Jacobian's
+    /// vehicle-speed column reuses it).
+    #[inline(always)]
+    fn rates_open(
+        &self,
+        engine_speed: f64,
+        speed: f64,
+        u: &Inputs,
+        motion: f64,
+        engine: &vehicle::engine::EngineOutput,
+    ) -> (State, Signals) {
         let mut d = self.driveline(engine_speed, speed, u.gear);
         let mut forces = self.wheel.forces_moving(
             speed,
@@ -431,7 +489,7 @@ impl Plant {
             );
             slip_power = d.wheel_torque_nm * d.wheel_speed_rad_s - forces.tractive_force_n * speed;
         }
-        self.rates_of(engine_speed, speed, &engine, &d, &forces, slip_power)
+        self.rates_of(engine_speed, speed, engine, &d, &forces, slip_power)
     }
 
     /// The rates and signals from the engine's output, the driveline's shafts and the wheel
@@ -697,8 +755,9 @@ impl Plant {
     /// torque it passes there: with no inertia of its own, the turbine between the converter
     /// and a slipping clutch turns where the two torques balance. The turbine torque falls
     /// monotonically with the turbine speed (zero at the engine speed), so bisection over the
-    /// speeds of the engine and the two gears finds it to round-off; the torque is returned
-    /// from the converter, so the energies close exactly.
+    /// speeds of the engine and the two gears finds it to round-off (or, with a tolerance, the
+    /// Illinois method to within it); the torque is returned from the converter, so the
+    /// energies close exactly.
     fn turbine_at_torque(
         &self,
         engine_speed: f64,
@@ -711,6 +770,12 @@ impl Plant {
         let mut high = engine_speed.max(old_speed).max(new_speed);
         // Zero tolerance: to round-off (the width is never negative).
         let width = relative_tolerance * high;
+        if width > 0.0 {
+            let excess = |speed: f64| self.turbine_torque(engine_speed, speed) - torque;
+            if let Some(speed) = illinois(excess, low, high, width) {
+                return (speed, self.turbine_torque(engine_speed, speed));
+            }
+        }
         for _ in 0..MAX_SLIP_BISECTIONS {
             let middle = 0.5 * (low + high);
             if middle == low || middle == high || high - low < width {
@@ -999,15 +1064,31 @@ impl Plant {
     /// The rates' derivatives with respect to the engine and vehicle speeds at `x`, by forward
     /// differences from the rates `f` at `x` (the friction direction `motion` held): every
     /// component's, the integrals' too.
-    fn speed_jacobian(&self, x: &State, u: &Inputs, motion: f64, f: &State) -> (State, State) {
+    /// The rates at `x` with the lock-up clutch open, and their derivatives with respect to the
+    /// engine and vehicle speeds by forward differences (the friction direction `motion`
+    /// held): every component's, the integrals' too. Out of a shift the vehicle-speed column
+    /// reuses the engine's output at `x`.
+    fn open_rates_and_jacobian(&self, x: &State, u: &Inputs, motion: f64) -> [State; 3] {
         const E: usize = state::ENGINE_SPEED;
         const V: usize = state::VEHICLE_SPEED;
         let dw = 1e-5 * x[E].abs().max(10.0);
         // Toward the motion's side, so a car at rest is not differenced in reverse.
         let dv = 1e-5 * x[V].abs().max(1.0) * if motion < 0.0 { -1.0 } else { 1.0 };
+        let (f, at_speed) = if u.shift.is_none() {
+            let engine = self.engine.operate(x[E], u.engine_torque_command_nm);
+            (
+                self.rates_open(x[E], x[V], u, motion, &engine).0,
+                self.rates_open(x[E], x[V] + dv, u, motion, &engine).0,
+            )
+        } else {
+            (
+                self.rates_moving(x[E], x[V], u, motion, false).0,
+                self.rates_moving(x[E], x[V] + dv, u, motion, false).0,
+            )
+        };
         let by_engine_speed = (self.rates_moving(x[E] + dw, x[V], u, motion, false).0 - f) / dw;
-        let by_speed = (self.rates_moving(x[E], x[V] + dv, u, motion, false).0 - f) / dv;
-        (by_engine_speed, by_speed)
+        let by_speed = (at_speed - f) / dv;
+        [f, by_engine_speed, by_speed]
     }
 
     /// One linearly implicit step of length `h` (Rosenbrock, the second-order L-stable pair of
@@ -1022,12 +1103,12 @@ impl Plant {
         const E: usize = state::ENGINE_SPEED;
         const V: usize = state::VEHICLE_SPEED;
         let motion = motion_of(x);
-        let f1 = self.rates_moving(x[E], x[V], u, motion, locked).0;
         let g = ROSENBROCK_GAMMA * h;
-        let (by_engine_speed, by_speed) = if locked {
-            (State::zeros(), State::zeros())
+        let [f1, by_engine_speed, by_speed] = if locked {
+            let f1 = self.rates_moving(x[E], x[V], u, motion, locked).0;
+            [f1, State::zeros(), State::zeros()]
         } else {
-            self.speed_jacobian(x, u, motion, &f1)
+            self.open_rates_and_jacobian(x, u, motion)
         };
         let (a, b, c, d) = (
             1.0 - g * by_engine_speed[E],
@@ -1332,6 +1413,28 @@ pub fn substep_count(h: f64, max_substep_s: f64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_illinois_method_closes_in_on_a_root_in_fewer_evaluations_than_bisection() {
+        let evaluations = std::cell::Cell::new(0);
+        // Falling, with a kink, as the converter's torque over its tables.
+        let f = |x: f64| {
+            evaluations.set(evaluations.get() + 1);
+            if x < 1.0 {
+                3.0 - 2.0 * x
+            } else {
+                2.0 - x * x * x
+            }
+        };
+        let width = 1e-9 * 3.0;
+        let root = illinois(f, 0.0, 3.0, width).unwrap();
+        assert!((root - 2f64.cbrt()).abs() <= width, "{root}");
+        // Bisection needs 31 halvings for the same width.
+        assert!(evaluations.get() < 20, "{} evaluations", evaluations.get());
+        // Ends that do not bracket a root: the caller bisects.
+        assert_eq!(illinois(|x| 1.0 + x, 0.0, 3.0, width), None);
+        assert_eq!(illinois(|x| -1.0 - x, 0.0, 3.0, width), None);
+    }
 
     #[test]
     fn substeps_cover_the_step_in_whole_numbers() {
