@@ -524,6 +524,33 @@ fn warn_if_off_the_trace(summary: &Summary) {
     }
 }
 
+/// The output folder of a system file's or SSP archive's run: `--out`, else `out/<file stem>`.
+fn system_output_folder(args: &RunArgs, file: &Path) -> PathBuf {
+    let stem = file
+        .file_stem()
+        .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
+    args.out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(stem))
+}
+
+/// Runs `system` over `experiment`: the recording and the wall time of the run, s. A failed
+/// run keeps the rows it recorded in `out` (see [`pipeline::keep_rows_of_failed_run`]).
+fn run_timed(
+    system: crate::cosim::System,
+    experiment: &crate::cosim::Experiment,
+    out: &Path,
+) -> Result<(crate::results::recording::Recording, f64)> {
+    let clock = std::time::Instant::now();
+    match system.run(experiment) {
+        Ok(recording) => Ok((recording, clock.elapsed().as_secs_f64())),
+        Err(e) => Err(pipeline::keep_rows_of_failed_run(
+            anyhow::Error::new(*e),
+            out,
+        )),
+    }
+}
+
 /// `vehsim run car.ssp`: result.csv, and the fuel and distance when the system has the car's
 /// powertrain.
 fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
@@ -532,24 +559,8 @@ fn run_ssp(args: &RunArgs, file: &Path) -> Result<()> {
     let experiment = loaded
         .experiment
         .with_output_interval(car::default_output_interval_s(loaded.experiment.step()))?;
-    let stem = file
-        .file_stem()
-        .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(stem));
-    let clock = std::time::Instant::now();
-    let recording = match loaded.system.run(&experiment) {
-        Ok(recording) => recording,
-        Err(e) => {
-            return Err(pipeline::keep_rows_of_failed_run(
-                anyhow::Error::new(*e),
-                &out,
-            ));
-        }
-    };
-    let wall_time_s = clock.elapsed().as_secs_f64();
+    let out = system_output_folder(args, file);
+    let (recording, wall_time_s) = run_timed(loaded.system, &experiment, &out)?;
     let result_csv = pipeline::write_rows_only(&recording, &out, args.csv_units)?;
     if !args.quiet {
         outln!(
@@ -607,25 +618,9 @@ fn run_system(args: &RunArgs, file: &Path) -> Result<()> {
         return run_ssp(args, file);
     }
     let loaded = crate::systems::file::load(file, args.fmu_log)?;
-    let stem = file
-        .file_stem()
-        .map_or_else(|| "system".to_owned(), |s| s.to_string_lossy().into_owned());
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(stem));
+    let out = system_output_folder(args, file);
     let names = loaded.system.recorded_names();
-    let clock = std::time::Instant::now();
-    let recording = match loaded.system.run(&loaded.experiment) {
-        Ok(recording) => recording,
-        Err(e) => {
-            return Err(pipeline::keep_rows_of_failed_run(
-                anyhow::Error::new(*e),
-                &out,
-            ));
-        }
-    };
-    let wall_time_s = clock.elapsed().as_secs_f64();
+    let (recording, wall_time_s) = run_timed(loaded.system, &loaded.experiment, &out)?;
     let has_car_signals = car::SUMMARY_VARIABLES
         .iter()
         .all(|v| names.iter().any(|n| n == v));
