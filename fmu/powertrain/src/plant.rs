@@ -230,8 +230,8 @@ pub enum Method {
     /// engine-speed loop is too stiff for them (see [`stable_substep_count`]).
     Explicit,
     /// A linearly implicit (Rosenbrock) step, second order and L-stable, on the engine and
-    /// vehicle speeds with their Jacobian; the integrals follow the same stages explicitly
-    /// (see [`Plant::rosenbrock_step`]). Stable at any substep, so it takes no extra ones.
+    /// vehicle speeds with their 2 x 2 Jacobian; the integrals follow the same stages
+    /// explicitly (see [`Plant::rosenbrock_step`]). Stable at any substep, so it takes no extra ones.
     LinearlyImplicit,
 }
 
@@ -1061,14 +1061,13 @@ impl Plant {
         next
     }
 
-    /// The rates' derivatives with respect to the engine and vehicle speeds at `x`, by forward
-    /// differences from the rates `f` at `x` (the friction direction `motion` held): every
-    /// component's, the integrals' too.
-    /// The rates at `x` with the lock-up clutch open, and their derivatives with respect to the
-    /// engine and vehicle speeds by forward differences (the friction direction `motion`
-    /// held): every component's, the integrals' too. Out of a shift the vehicle-speed column
-    /// reuses the engine's output at `x`.
-    fn open_rates_and_jacobian(&self, x: &State, u: &Inputs, motion: f64) -> [State; 3] {
+    /// The rates at `x` with the lock-up clutch open, and the Jacobian of the two speeds' rates
+    /// with respect to the engine and vehicle speeds by forward differences (the friction
+    /// direction `motion` held), row-major: `[d(dw_e/dt)/dw_e, d(dw_e/dt)/dv, d(dv/dt)/dw_e,
+    /// d(dv/dt)/dv]`. Out of a shift the vehicle-speed column reuses the engine's output at `x`
+    /// (it does not depend on the vehicle speed); only the two speeds' rates are used of the
+    /// differenced evaluations, so the integrals' part of them is not computed.
+    fn open_rates_and_jacobian(&self, x: &State, u: &Inputs, motion: f64) -> (State, [f64; 4]) {
         const E: usize = state::ENGINE_SPEED;
         const V: usize = state::VEHICLE_SPEED;
         let dw = 1e-5 * x[E].abs().max(10.0);
@@ -1086,35 +1085,42 @@ impl Plant {
                 self.rates_moving(x[E], x[V] + dv, u, motion, false).0,
             )
         };
-        let by_engine_speed = (self.rates_moving(x[E] + dw, x[V], u, motion, false).0 - f) / dw;
-        let by_speed = (at_speed - f) / dv;
-        [f, by_engine_speed, by_speed]
+        let at_engine_speed = self.rates_moving(x[E] + dw, x[V], u, motion, false).0;
+        let jacobian = [
+            (at_engine_speed[E] - f[E]) / dw,
+            (at_speed[E] - f[E]) / dv,
+            (at_engine_speed[V] - f[V]) / dw,
+            (at_speed[V] - f[V]) / dv,
+        ];
+        (f, jacobian)
     }
 
     /// One linearly implicit step of length `h` (Rosenbrock, the second-order L-stable pair of
     /// Verwer et al., a W-method: second order with any Jacobian `J`): with `W = I - gamma h J`,
     /// `W k1 = f(x)`, `W k2 = f(x + h k1) - 2 k1`, `x' = x + h (3/2 k1 + 1/2 k2)`. Only the two
-    /// speeds feed back, so `J` has nonzero columns for them alone and `W` is solved as a 2 x 2
-    /// system for the speeds, then each integral `k_q = r_q + gamma h (dq/dw_e k_e + dq/dv
-    /// k_v)`: the integrals follow the fast engine speed the way the speeds do. Locked, the
-    /// engine turns with the car and nothing is stiff: `J = 0` (so the two speeds stay tied
-    /// exactly, and the integrals take the trapezoidal rule over the two stages).
+    /// speeds feed back, so `J` is their 2 x 2 block (the integrals' rows zero, which a
+    /// W-method allows) and `W` is solved for the two speeds; each integral takes `k_q = r_q`,
+    /// the trapezoidal rule between the rates at `x` and at the state the implicit first stage
+    /// predicts, so the integrals follow the fast engine speed the way it settles. (With the
+    /// integrals' rows of `J` the fuel at the fast setting came out 0.02 to 0.07 % from this on
+    /// UDDS, HWFET, US06 and WLTC 3b, at 7 % more instructions a step.) Locked, the engine turns
+    /// with the car and nothing is stiff: `J = 0` (so the two speeds stay tied exactly).
     fn rosenbrock_step(&self, x: &State, u: &Inputs, h: f64, locked: bool) -> State {
         const E: usize = state::ENGINE_SPEED;
         const V: usize = state::VEHICLE_SPEED;
         let motion = motion_of(x);
         let g = ROSENBROCK_GAMMA * h;
-        let [f1, by_engine_speed, by_speed] = if locked {
+        let (f1, jacobian) = if locked {
             let f1 = self.rates_moving(x[E], x[V], u, motion, locked).0;
-            [f1, State::zeros(), State::zeros()]
+            (f1, [0.0; 4])
         } else {
             self.open_rates_and_jacobian(x, u, motion)
         };
         let (a, b, c, d) = (
-            1.0 - g * by_engine_speed[E],
-            -g * by_speed[E],
-            -g * by_engine_speed[V],
-            1.0 - g * by_speed[V],
+            1.0 - g * jacobian[0],
+            -g * jacobian[1],
+            -g * jacobian[2],
+            1.0 - g * jacobian[3],
         );
         let det = a * d - b * c;
         // W^-1 on the two speeds, row-major (the identity where W is singular: explicit).
@@ -1124,11 +1130,9 @@ impl Plant {
             [1.0, 0.0, 0.0, 1.0]
         };
         let solve = |r: &State| {
-            let ke = inverse[0] * r[E] + inverse[1] * r[V];
-            let kv = inverse[2] * r[E] + inverse[3] * r[V];
-            let mut k = r + (by_engine_speed * ke + by_speed * kv) * g;
-            k[E] = ke;
-            k[V] = kv;
+            let mut k = *r;
+            k[E] = inverse[0] * r[E] + inverse[1] * r[V];
+            k[V] = inverse[2] * r[E] + inverse[3] * r[V];
             k
         };
         let k1 = solve(&f1);
