@@ -9,7 +9,7 @@ use anyhow::{Result, bail};
 use serde::Serialize;
 use vehicle::data::BodyData;
 
-use crate::cycles::{Cursor, Cycle, CycleStatistics};
+use crate::cycles::{Cycle, CycleStatistics, SegmentCursor};
 use crate::results::backward::BackwardResult;
 use crate::results::forward_backward::{
     BackwardWheelEnergy, ForwardBackward, TractionExcess, WheelEnergy, ratio,
@@ -337,7 +337,7 @@ impl TraceStatistics {
     pub fn new(time: &[f64], speed: &[f64], cycle: &Cycle) -> TraceStatistics {
         let n = time.len().min(speed.len());
         let (mut sum_squares, mut max_abs) = (0.0_f64, 0.0_f64);
-        let mut cursor = Cursor::default();
+        let mut cursor = SegmentCursor::default();
         for i in 0..n {
             let target = cursor.interpolate(&cycle.time_s, &cycle.speed_mps, time[i]);
             let error = speed[i] - target;
@@ -364,7 +364,7 @@ impl TraceStatistics {
 pub fn epa_violation_s(time: &[f64], speed: &[f64], cycle: &Cycle) -> f64 {
     let tolerance = EPA_SPEED_TOLERANCE_MPH * MPS_PER_MPH;
     let (knots, trace) = (&cycle.time_s, &cycle.speed_mps);
-    let (mut before, mut after) = (Cursor::default(), Cursor::default());
+    let (mut before, mut after) = (SegmentCursor::default(), SegmentCursor::default());
     // Samples strictly inside the window are knots[inside_from..inside_to].
     let (mut inside_from, mut inside_to) = (0, 0);
     let mut violation = 0.0;
