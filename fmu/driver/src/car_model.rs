@@ -76,13 +76,24 @@ impl CarModel {
     /// The torque the converter's pump takes from the engine at `engine_speed` with the car at
     /// `speed` in `gear` (the turbine turning with the wheels; nothing in neutral), N.m.
     pub fn engine_load_nm(&self, engine_speed_rad_s: f64, speed_m_s: f64, gear: usize) -> f64 {
+        self.engine_load_and_slope(engine_speed_rad_s, speed_m_s, gear)
+            .0
+    }
+
+    /// [`CarModel::engine_load_nm`] and its derivative with respect to the engine speed at the
+    /// car's speed, N.m per rad/s (see `TorqueConverter::pump_torque_and_slope`).
+    pub fn engine_load_and_slope(
+        &self,
+        engine_speed_rad_s: f64,
+        speed_m_s: f64,
+        gear: usize,
+    ) -> (f64, f64) {
         if self.transmission.gearing(gear).is_none() {
-            return 0.0;
+            return (0.0, 0.0);
         }
         let turbine_speed = speed_m_s.max(0.0) * self.engine_speed_per_speed(gear);
         self.converter
-            .torques(engine_speed_rad_s, turbine_speed)
-            .pump_torque_nm
+            .pump_torque_and_slope(engine_speed_rad_s, turbine_speed)
     }
 
     /// The pedals that give the wheel force `force_n` at `speed` in `gear` with the engine at

@@ -195,7 +195,8 @@ impl Ecu {
 
     /// [`Self::advance_with_full_load`] at a coarse step `step` (see the module docs): the
     /// governor's law at the engine speed predicted for the end of the step, from the engine's
-    /// inertia and `load(ω)`, the torque the driveline takes from the engine at speed ω (N.m).
+    /// inertia and `load(ω)`, the torque the driveline takes from the engine at speed ω (N.m)
+    /// and its derivative with respect to ω (N.m per rad/s).
     /// Where the governor does not set the command (the pedal asks for more, or the request is
     /// beyond the engine's limits) it is the sampled law, as in [`Self::advance_with_full_load`].
     pub fn advance_implicit(
@@ -204,13 +205,11 @@ impl Ecu {
         engine_speed: f64,
         full: f64,
         step: f64,
-        load: impl Fn(f64) -> f64,
+        load: impl Fn(f64) -> (f64, f64),
     ) -> f64 {
         let (kp, ki) = (self.params.governor_kp, self.params.governor_ki);
         let idle = self.params.idle_speed;
-        let load_now = load(engine_speed);
-        let dw = 1e-4 * engine_speed.abs().max(10.0);
-        let load_slope = (load(engine_speed + dw) - load_now) / dw;
+        let (load_now, load_slope) = load(engine_speed);
         let k = kp + ki * step;
         let stiffness = self.engine.inertia_kg_m2() / step + k + load_slope;
         if stiffness <= 0.0 || !stiffness.is_finite() {
@@ -342,6 +341,12 @@ mod tests {
         7.2558e-5 * (speed / rpm(1.0)).powi(2)
     }
 
+    /// [`stall_load`] and its derivative, as the implicit governor takes the load.
+    fn stall_load_and_slope(speed: f64) -> (f64, f64) {
+        let n = speed / rpm(1.0);
+        (stall_load(speed), 2.0 * 7.2558e-5 * n / rpm(1.0))
+    }
+
     #[test]
     fn governor_holds_idle_against_a_converter_load() {
         for step in [0.01, 0.02, 0.05] {
@@ -398,7 +403,7 @@ mod tests {
             ecu.governor_integral = stall_load(rpm(800.0));
             let full = ecu.full_load_torque(rpm(800.0));
             let (settled, speed) = swing(step, |speed| {
-                ecu.advance_implicit(0.0, speed, full, step, stall_load)
+                ecu.advance_implicit(0.0, speed, full, step, stall_load_and_slope)
             });
             assert!(settled < 0.01, "{step} s: swing {settled} rpm");
             assert_relative_eq!(speed, rpm(800.0), epsilon = rpm(0.01));
@@ -420,7 +425,7 @@ mod tests {
         let mut highest = 0.0f64;
         for _ in 0..100 {
             let full = ecu.full_load_torque(speed);
-            let command = ecu.advance_implicit(0.0, speed, full, step, stall_load);
+            let command = ecu.advance_implicit(0.0, speed, full, step, stall_load_and_slope);
             speed = sample(speed, command, step);
             highest = highest.max(speed);
         }
@@ -435,7 +440,7 @@ mod tests {
         for (pedal, speed) in [(0.5, rpm(3000.0)), (1.0, rpm(2000.0)), (0.0, rpm(3000.0))] {
             let (mut implicit, mut sampled) = (ecu(), ecu());
             let full = implicit.full_load_torque(speed);
-            let a = implicit.advance_implicit(pedal, speed, full, 0.1, stall_load);
+            let a = implicit.advance_implicit(pedal, speed, full, 0.1, stall_load_and_slope);
             let b = sampled.advance_with_full_load(pedal, speed, full, 0.1);
             assert_eq!(a, b, "pedal {pedal} at {speed} rad/s");
             assert_eq!(implicit, sampled);

@@ -295,7 +295,7 @@ impl Controllers {
                     inputs.engine_speed,
                     full_load,
                     step,
-                    |w| car.engine_load_nm(w, speed, gear),
+                    |w| car.engine_load_and_slope(w, speed, gear),
                 )
             }
         };

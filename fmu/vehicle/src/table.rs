@@ -191,6 +191,20 @@ impl Table1 {
         self.y[i] + f * (self.y[i + 1] - self.y[i])
     }
 
+    /// The value at `v` and the slope there: the slope of the segment `v` lies in (the one to
+    /// the right at a breakpoint), zero outside the breakpoints, where the end values are held.
+    #[inline]
+    pub fn value_and_slope(&self, v: f64) -> (f64, f64) {
+        let s = self.segment(v);
+        let (i, x) = (s.index, &self.x);
+        let slope = if v < x[0] || v >= x[x.len() - 1] {
+            0.0
+        } else {
+            (self.y[i + 1] - self.y[i]) / (x[i + 1] - x[i])
+        };
+        (self.eval_segment(s), slope)
+    }
+
     /// Bounds on the table over `lo..=hi` (`lo <= hi`): the largest magnitude of its values and
     /// of its slopes on the segments that interval touches (outside the breakpoints the end
     /// segment counts, which only overstates the slope there).
@@ -323,6 +337,17 @@ mod tests {
         assert_eq!(t.eval(2.0), 10.0);
         assert_eq!(t.eval(-5.0), 10.0);
         assert_eq!(t.eval(9.0), 0.0);
+    }
+
+    #[test]
+    fn the_slope_is_the_segment_s_and_zero_where_the_ends_are_held() {
+        let t = Table1::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 0.0]).unwrap();
+        assert_eq!(t.value_and_slope(0.5), (15.0, 10.0));
+        assert_eq!(t.value_and_slope(1.0), (20.0, -10.0));
+        assert_eq!(t.value_and_slope(2.0), (10.0, -10.0));
+        assert_eq!(t.value_and_slope(-1.0), (10.0, 0.0));
+        assert_eq!(t.value_and_slope(3.0), (0.0, 0.0));
+        assert_eq!(t.value_and_slope(0.0).1, 10.0);
     }
 
     #[test]

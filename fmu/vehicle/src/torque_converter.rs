@@ -86,6 +86,39 @@ impl TorqueConverter {
         }
     }
 
+    /// The pump torque at the given shaft speeds and its derivative with respect to the pump
+    /// speed at a fixed turbine speed, N.m per rad/s, from the capacity factor's segment (the
+    /// right-hand slope at a breakpoint). Driving, `T = K(w_t / w) n^2` gives
+    /// `dT/dw = 2 K n / c - K' w_t n^2 / w^2` (`n = w / c`, `c` rad/s per rpm); in overrun
+    /// `T = -K(w / w_t) n_t^2` gives `dT/dw = -K' n_t^2 / w_t`.
+    #[inline]
+    pub fn pump_torque_and_slope(
+        &self,
+        pump_speed_rad_s: f64,
+        turbine_speed_rad_s: f64,
+    ) -> (f64, f64) {
+        let pump = pump_speed_rad_s.max(0.0);
+        if pump <= 0.0 && turbine_speed_rad_s <= pump {
+            return (0.0, 0.0);
+        }
+        if turbine_speed_rad_s <= pump {
+            let (k, k_slope) = self
+                .capacity_factor_nm_per_rpm2
+                .value_and_slope(turbine_speed_rad_s / pump);
+            let n = rad_per_s_to_rpm(pump);
+            let torque = k * n * n;
+            let slope = 2.0 * k * n / RAD_PER_S_PER_RPM
+                - k_slope * turbine_speed_rad_s * n * n / (pump * pump);
+            (torque, slope)
+        } else {
+            let (k, k_slope) = self
+                .capacity_factor_nm_per_rpm2
+                .value_and_slope(pump / turbine_speed_rad_s);
+            let n_t = rad_per_s_to_rpm(turbine_speed_rad_s);
+            (-k * n_t * n_t, -k_slope * n_t * n_t / turbine_speed_rad_s)
+        }
+    }
+
     #[inline(always)]
     fn driving_torques(&self, pump_rad_s: f64, turbine_rad_s: f64) -> ConverterTorques {
         if pump_rad_s <= 0.0 {
@@ -171,6 +204,29 @@ mod tests {
     fn reference() -> (TorqueConverter, TorqueConverterData) {
         let data = VehicleData::reference().torque_converter;
         (TorqueConverter::new(&data).unwrap(), data)
+    }
+
+    #[test]
+    fn the_pump_torque_s_slope_is_its_derivative_driving_and_in_overrun() {
+        let (converter, _) = reference();
+        let pump = |w: f64, t: f64| converter.torques(w, t).pump_torque_nm;
+        for (w, t) in [
+            (150.0, 40.0),
+            (200.0, 150.0),
+            (90.0, 85.0),
+            (120.0, 160.0),
+            (60.0, 200.0),
+        ] {
+            let (torque, slope) = converter.pump_torque_and_slope(w, t);
+            assert_eq!(torque, pump(w, t), "{w} {t}");
+            let h = 1e-6 * w;
+            let central = (pump(w + h, t) - pump(w - h, t)) / (2.0 * h);
+            assert!(
+                (slope - central).abs() <= 1e-5 * central.abs().max(1.0),
+                "{w} {t}: {slope} against {central}"
+            );
+        }
+        assert_eq!(converter.pump_torque_and_slope(0.0, 0.0), (0.0, 0.0));
     }
 
     #[test]
