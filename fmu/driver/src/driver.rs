@@ -163,21 +163,82 @@ pub struct Pedals {
 
 /// The trace as the sampled driver saw it ahead: the latest `cycle.speedAhead` samples, newest
 /// last, one per step of `step_s` (see the module docs). Cleared when the step changes.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct TraceMemory {
     step_s: f64,
     seen_ahead: std::collections::VecDeque<f64>,
+    /// What the step and the look-ahead give, worked out once for them (the rounding
+    /// functions are calls on the baseline x86-64): not part of the memory's value.
+    #[serde(skip)]
+    reach: Option<Reach>,
+}
+
+/// How far back the memory reaches for a step and a look-ahead (see [`TraceMemory`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Reach {
+    step_s: f64,
+    look_ahead_s: f64,
+    /// Samples kept: enough to reach back `look_ahead - step`, and one more to interpolate.
+    needed: usize,
+    /// `look_ahead / step - 1` steps back (`None` when negative or not a number): whole steps
+    /// and the fraction of one more.
+    back: Option<(usize, f64)>,
+}
+
+impl PartialEq for TraceMemory {
+    fn eq(&self, other: &TraceMemory) -> bool {
+        self.step_s == other.step_s && self.seen_ahead == other.seen_ahead
+    }
+}
+
+impl Reach {
+    fn of(step: f64, look_ahead: f64) -> Reach {
+        let needed = ((look_ahead / step).ceil() as usize).saturating_add(1);
+        let back = look_ahead / step - 1.0;
+        let back = if back.is_nan() || back < 0.0 {
+            None
+        } else {
+            // Round-off of whole numbers of steps (1 / 0.1 - 1 = 8.999999999999998) is no
+            // fraction.
+            let nearest = back.round();
+            let back = if (back - nearest).abs() < 1e-9 {
+                nearest
+            } else {
+                back
+            };
+            Some((back.floor() as usize, back - back.floor()))
+        };
+        Reach {
+            step_s: step,
+            look_ahead_s: look_ahead,
+            needed,
+            back,
+        }
+    }
+
+    fn is_for(&self, step: f64, look_ahead: f64) -> bool {
+        self.step_s == step && self.look_ahead_s == look_ahead
+    }
 }
 
 impl TraceMemory {
+    /// The reach for `step` and `look_ahead`, from the one worked out last when it is for them.
+    fn reach(&self, step: f64, look_ahead: f64) -> Reach {
+        match self.reach {
+            Some(reach) if reach.is_for(step, look_ahead) => reach,
+            _ => Reach::of(step, look_ahead),
+        }
+    }
+
     /// Remembers `speed_ahead`, the trace `look_ahead` after now, seen at a step of `step`.
     fn remember(&mut self, speed_ahead: f64, step: f64, look_ahead: f64) {
         if step != self.step_s {
             self.step_s = step;
             self.seen_ahead.clear();
         }
-        // Enough to reach back `look_ahead - step`, and one more to interpolate.
-        let needed = ((look_ahead / step).ceil() as usize).saturating_add(1);
+        let reach = self.reach(step, look_ahead);
+        self.reach = Some(reach);
+        let needed = reach.needed;
         if self.seen_ahead.len() >= needed {
             self.seen_ahead.pop_front();
         }
@@ -190,19 +251,10 @@ impl TraceMemory {
     /// two samples when that is not a whole number of steps); `None` while the memory does not
     /// reach back that far, or when the step is longer than the look-ahead.
     fn trace_after_step(&self, step: f64, look_ahead: f64) -> Option<f64> {
-        let back = look_ahead / step - 1.0;
-        if back.is_nan() || back < 0.0 || step != self.step_s {
+        if step != self.step_s {
             return None;
         }
-        // Round-off of whole numbers of steps (1 / 0.1 - 1 = 8.999999999999998) is no fraction.
-        let nearest = back.round();
-        let back = if (back - nearest).abs() < 1e-9 {
-            nearest
-        } else {
-            back
-        };
-        let newer = back.floor() as usize;
-        let fraction = back - back.floor();
+        let (newer, fraction) = self.reach(step, look_ahead).back?;
         let newest = self.seen_ahead.len().checked_sub(1)?;
         let at = |k: usize| newest.checked_sub(k).map(|i| self.seen_ahead[i]);
         let near = at(newer)?;
