@@ -3,7 +3,10 @@
 threads, and of vehsim.sweep on a Dask LocalCluster of 1 and 2 worker processes (one thread
 each); and the Dask overhead per run, against the in-process sweep of as many threads.
 
-    .venv/bin/python scripts/bench_dask.py [--points 24] [--cycle udds] [--repeats 3]
+    .venv/bin/python scripts/bench_dask.py [--points 24] [--cycle udds] [--repeats 3] [--step 0.01]
+
+The step is 0.01 s unless --step says otherwise (the figures of BENCHMARKS.md were taken there;
+a sweep's own default is the fast setting, 0.1 s).
 
 Needs the vehsim wheel in .venv (see docs/python.md) and the release build of `vehsim`
 (cargo build --release). Each figure is the best of --repeats; the clusters are started, and
@@ -45,6 +48,7 @@ def main() -> int:
     parser.add_argument("--points", type=int, default=24)
     parser.add_argument("--cycle", default="udds")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--step", type=float, default=vehsim.DEFAULT_STEP_S)
     parser.add_argument("--vehsim", default=str(ROOT / "target" / "release" / "vehsim"))
     args = parser.parse_args()
     from distributed import Client, LocalCluster
@@ -56,24 +60,27 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as out:
         for jobs in (1, 2):
             command = [args.vehsim, "sweep", "--grid", f"powertrain.vehicle.mass={masses}",
-                       "--cycle", args.cycle, "--jobs", str(jobs), "-q", "--out", out]
+                       "--cycle", args.cycle, "--step", str(args.step), "--jobs", str(jobs),
+                       "-q", "--out", out]
             seconds = best(args.repeats, lambda: subprocess.run(command, check=True))
             results.append((f"vehsim sweep --jobs {jobs}", seconds))
-    vehsim.sweep(grid=grid(1), cycles=[args.cycle], jobs=1)  # FMUs unpacked in this process
+    step = args.step
+    vehsim.sweep(grid=grid(1), cycles=[args.cycle], step=step, jobs=1)  # FMUs unpacked here
     for jobs in (1, 2):
         seconds = best(args.repeats, lambda: vehsim.sweep(grid=grid(points), cycles=[args.cycle],
-                                                          jobs=jobs))
+                                                          step=step, jobs=jobs))
         results.append((f"vehsim.sweep, {jobs} thread(s)", seconds))
     for workers in (1, 2):
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                           dashboard_address=None) as cluster, Client(cluster) as client:
             # Each worker unpacks its FMUs before the timing.
-            vehsim.sweep(grid=grid(workers), cycles=[args.cycle], client=client, chunk_size=1)
+            vehsim.sweep(grid=grid(workers), cycles=[args.cycle], step=step, client=client,
+                         chunk_size=1)
             seconds = best(args.repeats, lambda: vehsim.sweep(
-                grid=grid(points), cycles=[args.cycle], client=client))
+                grid=grid(points), cycles=[args.cycle], step=step, client=client))
             results.append((f"vehsim.sweep on Dask, {workers} worker(s)", seconds))
     load_after = os.getloadavg()
-    print(f"{points} runs of {args.cycle} per sweep, best of {args.repeats}; "
+    print(f"{points} runs of {args.cycle} at {step} s per sweep, best of {args.repeats}; "
           f"{os.cpu_count()} cores, load average (1, 5, 15 min) "
           f"{' '.join(f'{x:.2f}' for x in load_before)} before, "
           f"{' '.join(f'{x:.2f}' for x in load_after)} after")
