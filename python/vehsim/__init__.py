@@ -34,6 +34,8 @@ __all__ = [
     "Result",
     "OUTCOME_COLUMNS",
     "STATUS_COLUMNS",
+    "DEFAULT_STEP_S",
+    "SWEEP_STEP_S",
     "VehsimError",
     "CycleError",
     "FmuError",

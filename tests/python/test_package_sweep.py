@@ -31,6 +31,21 @@ def test_a_grid_gives_the_rows_of_vehsim_sweep_bit_for_bit(short_cycle, tmp_path
         assert group["fuel_mass_g"].is_monotonic_increasing
 
 
+def test_a_sweep_runs_at_the_fast_setting_unless_told_otherwise(short_cycle):
+    assert (vehsim.DEFAULT_STEP_S, vehsim.SWEEP_STEP_S) == (0.01, 0.1)
+    grid = {"powertrain.vehicle.mass": [1500]}
+    fast = vehsim.sweep(grid=grid, cycles=[str(short_cycle)], jobs=1)
+    explicit = vehsim.sweep(grid=grid, cycles=[str(short_cycle)], jobs=1, step=0.1)
+    converged = vehsim.sweep(grid=grid, cycles=[str(short_cycle)], jobs=1,
+                             step=vehsim.DEFAULT_STEP_S)
+    run = vehsim.run(cycle=str(short_cycle), params={"powertrain.vehicle.mass": 1500})
+    assert fast["fuel_mass_g"][0] == explicit["fuel_mass_g"][0]
+    # At vehsim.run's step the sweep gives its figure bit for bit; the fast one is near it.
+    assert converged["fuel_mass_g"][0] == run.summary["fuel_mass_g"]
+    assert fast["fuel_mass_g"][0] != converged["fuel_mass_g"][0]
+    assert abs(fast["fuel_mass_g"][0] / converged["fuel_mass_g"][0] - 1) < 0.01
+
+
 def test_points_with_a_cycle_column_give_the_rows_of_a_list(short_cycle, tmp_path):
     points = pd.DataFrame({
         "powertrain.vehicle.mass": [1400, 1600, 1250],
