@@ -149,7 +149,7 @@ pub fn list(path: &Path, cycles: &[String]) -> Result<Vec<Variation>> {
 
 /// The communication step of a sweep unless another is asked for, s: the fast setting
 /// ([`car::FAST_STEP_S`]), which meets the accuracy figures of BENCHMARKS.md on the reference
-/// car at a seventh of the default step's cost.
+/// car at an eighth of the default step's cost.
 pub const SWEEP_STEP_S: f64 = car::FAST_STEP_S;
 
 /// The headline of one run's summary.

@@ -341,10 +341,11 @@ mod tests {
         7.2558e-5 * (speed / rpm(1.0)).powi(2)
     }
 
-    /// [`stall_load`] and its derivative, as the implicit governor takes the load.
+    /// [`stall_load`] and its derivative (a quadratic in the speed: `2 T / w`), as the
+    /// implicit governor takes the load.
     fn stall_load_and_slope(speed: f64) -> (f64, f64) {
-        let n = speed / rpm(1.0);
-        (stall_load(speed), 2.0 * 7.2558e-5 * n / rpm(1.0))
+        let load = stall_load(speed);
+        (load, 2.0 * load / speed)
     }
 
     #[test]

@@ -138,9 +138,15 @@ impl Running {
 
     /// Every output at the end of a step (or at initialization) made with inputs `u`.
     fn write_outputs(&mut self, store: &mut Store, u: &Inputs) {
+        self.write_step_outputs(store, u);
+        self.write_signal_outputs(store);
+    }
+
+    /// The outputs a step writes at once (the state's), and the inputs it was made with for
+    /// the [`DEFERRED_OUTPUTS`].
+    fn write_step_outputs(&mut self, store: &mut Store, u: &Inputs) {
         self.write_state_outputs(store);
         self.step_inputs = Some(*u);
-        self.write_signal_outputs(store);
     }
 
     /// The outputs that take an evaluation of the plant's equations at the state: the
@@ -349,8 +355,7 @@ impl fmi2::Model for Powertrain {
             running.settings.solver_step_s,
             running.settings.solver_method,
         );
-        running.write_state_outputs(store);
-        running.step_inputs = Some(inputs);
+        running.write_step_outputs(store, &inputs);
         Ok(())
     }
 

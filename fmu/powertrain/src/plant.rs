@@ -94,9 +94,9 @@ pub struct Inputs {
     pub road: RoadConditions,
     /// The shift under way (inside a step only; `None` at the boundary).
     pub shift: Option<Shift>,
-    /// Set inside a linearly implicit step: the shift clutches' slip speed is bisected to a
-    /// relative [`COARSE_SLIP_TOLERANCE`] instead of to round-off (half the bisections, and
-    /// the explicit default step untouched).
+    /// Set inside a linearly implicit step: the shift clutches' slip speed is found to a
+    /// relative [`COARSE_SLIP_TOLERANCE`] by the Illinois method instead of bisected to
+    /// round-off (the explicit default step untouched).
     pub coarse: bool,
 }
 
@@ -243,8 +243,8 @@ pub enum Method {
 pub const SHIFTING_SUBSTEP_MAX_S: f64 = 0.025;
 
 /// The relative width to which the turbine speed between the converter and a slipping shift
-/// clutch is bisected inside a linearly implicit step: a micro-radian per second, far below
-/// what a 0.1 s step resolves.
+/// clutch is found inside a linearly implicit step: a micro-radian per second, far below what
+/// a 0.1 s step resolves.
 pub const COARSE_SLIP_TOLERANCE: f64 = 1e-9;
 
 /// The most iterations of [`illinois`] before the bisection takes over.

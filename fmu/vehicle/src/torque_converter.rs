@@ -97,11 +97,12 @@ impl TorqueConverter {
         pump_speed_rad_s: f64,
         turbine_speed_rad_s: f64,
     ) -> (f64, f64) {
+        // The branches of `torques`: driving (a pump at rest passes nothing), or overrun.
         let pump = pump_speed_rad_s.max(0.0);
-        if pump <= 0.0 && turbine_speed_rad_s <= pump {
-            return (0.0, 0.0);
-        }
         if turbine_speed_rad_s <= pump {
+            if pump <= 0.0 {
+                return (0.0, 0.0);
+            }
             let (k, k_slope) = self
                 .capacity_factor_nm_per_rpm2
                 .value_and_slope(turbine_speed_rad_s / pump);
